@@ -5,9 +5,10 @@
 
 use crate::cmd_eval::{self, Eval};
 use crate::cmd_generate;
+use crate::cmd_sweep::{Entry, Sweep};
 use crate::cmd_train;
 use crate::pipeline;
-use crate::plots::{Curve, Panel, write_panels};
+use crate::plots::{BoxPanel, Curve, Panel, write_boxes, write_panels};
 use anyhow::{Context, Result};
 use std::path::{Path, PathBuf};
 use std::time::Instant;
@@ -143,7 +144,196 @@ pub fn plot_eval(e: &Eval, dir: &Path) -> Result<Vec<PathBuf>> {
         )?;
         written.push(stem.with_extension("png"));
     }
+    written.extend(plot_baselines(e, dir)?);
+    if let Some(v) = &e.active_learning {
+        let sweep: Sweep =
+            serde_json::from_value(v.clone()).context("active_learning: not a tomp sweep")?;
+        written.push(plot_sweep(&sweep, dir)?);
+    }
     Ok(written)
+}
+
+/// Fig. 4 (durations and torque violations per payload for the optimal, Ruckig and learned
+/// planners) and Fig. 5 (motion time against compute time at the heaviest payload).
+fn plot_baselines(e: &Eval, dir: &Path) -> Result<Vec<PathBuf>> {
+    let Some(_) = &e.ruckig else {
+        return Ok(vec![]);
+    };
+    let qs: Vec<&cmd_eval::QueryResult> = e
+        .queries
+        .iter()
+        .filter(|q| q.plan_duration.is_finite())
+        .collect();
+    let mut masses: Vec<f64> = qs.iter().map(|q| q.x[q.x.len() - 1]).collect();
+    masses.sort_by(f64::total_cmp);
+    masses.dedup();
+    let of = |m: f64, f: &dyn Fn(&cmd_eval::QueryResult) -> f64| -> Vec<f64> {
+        qs.iter()
+            .filter(|q| q.x[q.x.len() - 1] == m)
+            .map(|q| f(q))
+            .collect()
+    };
+    let vio = |u: f64| ((u - 1.0) * 100.0).max(0.0);
+    let series = vec!["optimal".to_string(), "Ruckig".into(), "learned".into()];
+    let dur = BoxPanel {
+        title: "motion duration per payload".into(),
+        x_label: "payload (kg)".into(),
+        y_label: "duration (s)".into(),
+        groups: masses.iter().map(|m| format!("{m}")).collect(),
+        series: series.clone(),
+        values: masses
+            .iter()
+            .map(|&m| {
+                vec![
+                    of(m, &|q| q.optimal_duration),
+                    of(m, &|q| q.ruckig_duration),
+                    of(m, &|q| q.plan_duration),
+                ]
+            })
+            .collect(),
+        hlines: vec![],
+    };
+    let tq = BoxPanel {
+        title: "peak torque violation per trajectory".into(),
+        x_label: "payload (kg)".into(),
+        y_label: "violation (%)".into(),
+        groups: dur.groups.clone(),
+        series,
+        values: masses
+            .iter()
+            .map(|&m| {
+                vec![
+                    of(m, &|q| vio(q.optimal_peak_utilization)),
+                    of(m, &|q| vio(q.ruckig_peak_utilization)),
+                    of(m, &|q| vio(q.plan_peak_utilization)),
+                ]
+            })
+            .collect(),
+        hlines: vec![(5.0, "allowed 5 %".into())],
+    };
+    let mut out = Vec::new();
+    let stem = dir.join("fig4_payloads");
+    write_boxes(
+        &stem,
+        "optimal, Ruckig (tuned) and learned planners on the test queries",
+        &[dur, tq],
+        2,
+        (1500, 560),
+    )?;
+    out.push(stem.with_extension("png"));
+
+    let heaviest = masses.last().copied().unwrap_or(0.0);
+    let pts = |t: &dyn Fn(&cmd_eval::QueryResult) -> f64,
+               c: &dyn Fn(&cmd_eval::QueryResult) -> f64,
+               label: &str,
+               color: usize| {
+        let sel: Vec<&&cmd_eval::QueryResult> = qs
+            .iter()
+            .filter(|q| q.x[q.x.len() - 1] == heaviest)
+            .collect();
+        Curve {
+            label: label.into(),
+            x: sel.iter().map(|q| c(q).log10()).collect(),
+            y: sel.iter().map(|q| t(q)).collect(),
+            color,
+            dashed: false,
+            points: true,
+        }
+    };
+    let p = Panel {
+        title: format!("motion time against compute time, payload {heaviest} kg"),
+        x_label: "log10 compute time (ms)".into(),
+        y_label: "motion duration (s)".into(),
+        curves: vec![
+            pts(
+                &|q| q.optimal_duration,
+                &|q| q.optimal_ms,
+                "optimal (SQP)",
+                0,
+            ),
+            pts(&|q| q.ruckig_duration, &|q| q.ruckig_us * 1e-3, "Ruckig", 1),
+            pts(&|q| q.plan_duration, &|q| q.plan_us * 1e-3, "learned", 2),
+        ],
+        hlines: vec![],
+    };
+    let stem = dir.join("fig5_compute");
+    write_panels(
+        &stem,
+        "planners at the heaviest payload",
+        &[p],
+        1,
+        (900, 560),
+    )?;
+    out.push(stem.with_extension("png"));
+    Ok(out)
+}
+
+fn show(v: Option<usize>) -> String {
+    v.map_or("never".into(), |v| v.to_string())
+}
+
+/// Fig. 2: shipped-plan sub-optimality and raw torque violation against samples per box.
+fn plot_sweep(s: &Sweep, dir: &Path) -> Result<PathBuf> {
+    let full = s.entries.iter().find(|e| e.method == "full");
+    let curve = |method: &str, color: usize, f: &dyn Fn(&Entry) -> f64, max: bool| {
+        let mut e: Vec<&Entry> = s.entries.iter().filter(|e| e.method == method).collect();
+        e.sort_by_key(|e| e.samples);
+        Curve {
+            label: format!("{method} {}", if max { "max" } else { "mean" }),
+            x: e.iter().map(|e| e.samples as f64).collect(),
+            y: e.iter().map(|e| f(e)).collect(),
+            color,
+            dashed: !max,
+            points: false,
+        }
+    };
+    let mut sub = vec![];
+    let mut vio = vec![];
+    for (k, m) in ["mi", "entropy", "random"].iter().enumerate() {
+        sub.push(curve(m, k, &|e| e.prolong.subopt_pct.mean, false));
+        sub.push(curve(m, k, &|e| e.prolong.subopt_pct.max, true));
+        vio.push(curve(m, k, &|e| e.raw.torque_violation_pct.mean, false));
+        vio.push(curve(m, k, &|e| e.raw.torque_violation_pct.max, true));
+    }
+    let mut h1 = vec![];
+    let mut h2 = vec![];
+    if let Some(f) = full {
+        h1.push((1.05 * f.prolong.subopt_pct.mean, "full mean x 1.05".into()));
+        h1.push((1.05 * f.prolong.subopt_pct.max, "full max x 1.05".into()));
+        h2.push((f.raw.torque_violation_pct.mean, "full mean".into()));
+        h2.push((f.raw.torque_violation_pct.max, "full max".into()));
+    }
+    let panels = [
+        Panel {
+            title: "shipped plan: duration sub-optimality".into(),
+            x_label: "samples per box".into(),
+            y_label: "sub-optimality (%)".into(),
+            curves: sub,
+            hlines: h1,
+        },
+        Panel {
+            title: "raw prediction: peak torque violation".into(),
+            x_label: "samples per box".into(),
+            y_label: "violation (%)".into(),
+            curves: vio,
+            hlines: h2,
+        },
+    ];
+    let stem = dir.join("fig2_active_learning");
+    write_panels(
+        &stem,
+        &format!(
+            "active learning against full enumeration ({} test queries; within 5 % from: MI {}, entropy {}, random {})",
+            s.test_queries,
+            show(s.mi_samples_within_5pct),
+            show(s.entropy_samples_within_5pct),
+            show(s.random_samples_within_5pct)
+        ),
+        &panels,
+        2,
+        (1500, 560),
+    )?;
+    Ok(stem.with_extension("png"))
 }
 
 /// Runs `tomp demo`.
@@ -211,7 +401,13 @@ pub fn run(a: &DemoArgs) -> Result<()> {
 
     let t = Instant::now();
     let planner = Planner::load(&model_path).context("reloading the saved model")?;
-    let e = cmd_eval::evaluate(&plan.loaded, &planner, a.test_queries, 2024, a.quiet)?;
+    let o = cmd_eval::EvalOptions {
+        count: a.test_queries,
+        seed: 2024,
+        quiet: a.quiet,
+        ..cmd_eval::EvalOptions::default()
+    };
+    let e = cmd_eval::evaluate(&plan.loaded, &planner, None, &o)?;
     let eval_path = a.out.join("eval.json");
     std::fs::write(&eval_path, serde_json::to_string_pretty(&e)?)?;
     println!(

@@ -4,7 +4,8 @@ use anyhow::{Context, Result, bail};
 use std::path::{Path, PathBuf};
 use tomp_planner::dataset::Dataset;
 use tomp_planner::{
-    HyperparameterChoice, RobotSpec, TrainReport, TrainSettings, TrainedModel, train,
+    HyperparameterChoice, OutputCompression, RobotSpec, TrainReport, TrainSettings, TrainedModel,
+    train,
 };
 
 /// `tomp train`.
@@ -34,6 +35,13 @@ pub struct TrainArgs {
     /// Keep the GP variance factors (m^2 doubles) for variance-based novelty.
     #[arg(long)]
     pub keep_variance: bool,
+    /// RMS reconstruction error (in weight standard deviations) allowed when the DMP weights
+    /// are compressed to their principal components before the GP fit; 0 keeps them all.
+    #[arg(long, default_value_t = 1e-3)]
+    pub compression_tolerance: f64,
+    /// Fit the GP on all DMP weights (no principal-component compression).
+    #[arg(long)]
+    pub no_compression: bool,
 }
 
 impl TrainArgs {
@@ -43,6 +51,14 @@ impl TrainArgs {
             num_inducing: self.inducing,
             seed: self.seed,
             keep_variance: self.keep_variance,
+            compression: if self.no_compression {
+                OutputCompression::None
+            } else {
+                OutputCompression::Pca {
+                    tolerance: self.compression_tolerance,
+                    max_components: None,
+                }
+            },
             ..TrainSettings::default()
         };
         if let HyperparameterChoice::Optimize {
@@ -62,8 +78,9 @@ impl TrainArgs {
     }
 }
 
-/// Trains from a dataset folder; returns the model and the report.
-pub fn train_dataset(dir: &Path, settings: &TrainSettings) -> Result<(TrainedModel, TrainReport)> {
+/// Opens a complete dataset folder and the robot it was generated for (its `robot.urdf`,
+/// checked against the hash in `dataset.json`).
+pub fn open_with_robot(dir: &Path) -> Result<(Dataset, RobotSpec)> {
     let ds =
         Dataset::open(dir, true).with_context(|| format!("opening dataset {}", dir.display()))?;
     let urdf_path = dir.join("robot.urdf");
@@ -86,6 +103,12 @@ pub fn train_dataset(dir: &Path, settings: &TrainSettings) -> Result<(TrainedMod
         tip: g.get("tip").and_then(|v| v.as_str()).map(String::from),
         payload_com: com,
     };
+    Ok((ds, robot))
+}
+
+/// Trains from a dataset folder; returns the model and the report.
+pub fn train_dataset(dir: &Path, settings: &TrainSettings) -> Result<(TrainedModel, TrainReport)> {
+    let (ds, robot) = open_with_robot(dir)?;
     if ds.solved().count() == 0 {
         bail!("{}: no solved query to train on", dir.display());
     }
@@ -116,6 +139,19 @@ pub fn print_report(r: &TrainReport) {
         "weights: max |w| per trajectory median {:.3e}, p95 {:.3e}, max {:.3e}",
         r.weight_magnitude.median, r.weight_magnitude.p95, r.weight_magnitude.max
     );
+    if let Some(c) = &r.compression {
+        eprintln!(
+            "weight compression: k = {} of {} principal components (tolerance {:.1e}), explained variance {:.8}, \
+             training reconstruction RMS {:.2e} / max {:.2e} weight std, max weight error {:.2e}",
+            c.components,
+            c.outputs,
+            c.tolerance,
+            c.explained_variance,
+            c.rms_error,
+            c.max_error,
+            c.max_weight_error
+        );
+    }
     eprintln!(
         "time: encode {:.1} s, hyperparameters {:.1} s, GP fit {:.1} s (jitter {:.1e})",
         r.encode_seconds, r.hyper_seconds, r.fit_seconds, r.jitter_used

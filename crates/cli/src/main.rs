@@ -9,9 +9,11 @@ mod cmd_eval;
 mod cmd_generate;
 mod cmd_optimal;
 mod cmd_plan;
+mod cmd_sweep;
 mod cmd_train;
 mod pipeline;
 mod plots;
+mod ruckig;
 
 use clap::{Parser, Subcommand};
 use std::process::ExitCode;
@@ -54,6 +56,8 @@ enum Cmd {
     Plan(cmd_plan::PlanArgs),
     /// Evaluate a model against the optimal planner on fresh test queries.
     Eval(cmd_eval::EvalArgs),
+    /// Active learning against full enumeration: train on pool subsets, evaluate each (Fig. 2).
+    Sweep(cmd_sweep::SweepArgs),
     /// Figures (SVG and PNG) from an evaluation JSON.
     Plots(cmd_demo::PlotsArgs),
 }
@@ -79,6 +83,7 @@ fn main() -> ExitCode {
         Cmd::Train(a) => cmd_train::run(a),
         Cmd::Plan(a) => cmd_plan::run(a),
         Cmd::Eval(a) => cmd_eval::run(a),
+        Cmd::Sweep(a) => cmd_sweep::run(a),
         Cmd::Demo(a) => cmd_demo::run(a),
         Cmd::Plots(a) => cmd_demo::run_plots(a),
     };

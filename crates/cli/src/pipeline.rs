@@ -199,6 +199,12 @@ impl Loaded {
         self.scenario.payloads.com_m
     }
 
+    /// The point-mass payload of `mass` kg at the scenario's centre of mass.
+    pub fn payload(&self, mass: f64) -> tomp_dynamics::Payload {
+        let c = self.scenario.payloads.com_m;
+        tomp_dynamics::Payload::point_mass(mass, nalgebra::Vector3::new(c[0], c[1], c[2]))
+    }
+
     /// Optimal-planner settings for this scenario (torque scale from `[generate]` unless given).
     pub fn optimal_settings(&self, torque_scale: f64) -> Result<OptSettings> {
         let g = &self.pipeline.generate;

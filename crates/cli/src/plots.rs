@@ -209,9 +209,258 @@ pub fn write_panels(
     Ok(())
 }
 
+/// A box-plot panel: for every group (e.g. a payload) one box per series (e.g. a planner).
+#[derive(Clone, Debug)]
+pub struct BoxPanel {
+    /// Title above the panel.
+    pub title: String,
+    /// x-axis label (the groups).
+    pub x_label: String,
+    /// y-axis label.
+    pub y_label: String,
+    /// Group labels.
+    pub groups: Vec<String>,
+    /// Series names (legend), one colour each.
+    pub series: Vec<String>,
+    /// `values[g][k]`: the samples of series `k` in group `g`.
+    pub values: Vec<Vec<Vec<f64>>>,
+    /// Horizontal reference lines (value, label).
+    pub hlines: Vec<(f64, String)>,
+}
+
+/// Quartiles, whiskers (the furthest samples within 1.5 IQR of the box) and outliers.
+pub struct BoxStats {
+    /// Lower whisker.
+    pub lo: f64,
+    /// First quartile.
+    pub q1: f64,
+    /// Median.
+    pub median: f64,
+    /// Third quartile.
+    pub q3: f64,
+    /// Upper whisker.
+    pub hi: f64,
+    /// Samples beyond the whiskers.
+    pub outliers: Vec<f64>,
+}
+
+/// Box statistics of the finite values (None when there are none).
+pub fn box_stats(v: &[f64]) -> Option<BoxStats> {
+    let mut s: Vec<f64> = v.iter().copied().filter(|x| x.is_finite()).collect();
+    if s.is_empty() {
+        return None;
+    }
+    s.sort_by(f64::total_cmp);
+    let q = |p: f64| {
+        let t = p * (s.len() - 1) as f64;
+        let (i, f) = (t.floor() as usize, t - t.floor());
+        s[i] + f * (s[(i + 1).min(s.len() - 1)] - s[i])
+    };
+    let (q1, median, q3) = (q(0.25), q(0.5), q(0.75));
+    let iqr = q3 - q1;
+    let (wlo, whi) = (q1 - 1.5 * iqr, q3 + 1.5 * iqr);
+    let inside: Vec<f64> = s
+        .iter()
+        .copied()
+        .filter(|x| *x >= wlo && *x <= whi)
+        .collect();
+    Some(BoxStats {
+        lo: inside.first().copied().unwrap_or(q1),
+        q1,
+        median,
+        q3,
+        hi: inside.last().copied().unwrap_or(q3),
+        outliers: s.iter().copied().filter(|x| *x < wlo || *x > whi).collect(),
+    })
+}
+
+fn draw_boxes<DB: DrawingBackend>(
+    root: DrawingArea<DB, Shift>,
+    title: &str,
+    panels: &[BoxPanel],
+    cols: usize,
+) -> Result<()>
+where
+    DB::ErrorType: 'static,
+{
+    let e = |x: DrawingAreaErrorKind<DB::ErrorType>| anyhow!("drawing: {x:?}");
+    root.fill(&WHITE).map_err(e)?;
+    let root = root.titled(title, ("sans-serif", 22)).map_err(e)?;
+    let rows = panels.len().div_ceil(cols);
+    let areas = root.split_evenly((rows, cols));
+    for (p, area) in panels.iter().zip(areas) {
+        let all: Vec<f64> = p
+            .values
+            .iter()
+            .flatten()
+            .flatten()
+            .copied()
+            .filter(|x| x.is_finite())
+            .chain(p.hlines.iter().map(|h| h.0))
+            .collect();
+        let (mut y0, mut y1) = all
+            .iter()
+            .fold((f64::INFINITY, f64::NEG_INFINITY), |(a, b), &x| {
+                (a.min(x), b.max(x))
+            });
+        if !y0.is_finite() {
+            (y0, y1) = (0.0, 1.0);
+        }
+        let pad = ((y1 - y0) * 0.06).max(1e-9);
+        let ng = p.groups.len().max(1);
+        let groups = p.groups.clone();
+        let mut chart = ChartBuilder::on(&area)
+            .caption(&p.title, ("sans-serif", 16))
+            .margin(8)
+            .x_label_area_size(36)
+            .y_label_area_size(56)
+            .build_cartesian_2d(-0.5f64..(ng as f64 - 0.5), (y0 - pad)..(y1 + pad))
+            .map_err(e)?;
+        chart
+            .configure_mesh()
+            .x_desc(&p.x_label)
+            .y_desc(&p.y_label)
+            .x_labels(ng)
+            .x_label_formatter(&move |x: &f64| {
+                let i = x.round();
+                if (x - i).abs() < 1e-6 && i >= 0.0 && (i as usize) < groups.len() {
+                    groups[i as usize].clone()
+                } else {
+                    String::new()
+                }
+            })
+            .label_style(("sans-serif", 12))
+            .light_line_style(RGBColor(235, 235, 235))
+            .draw()
+            .map_err(e)?;
+        for (v, label) in &p.hlines {
+            chart
+                .draw_series(DashedLineSeries::new(
+                    vec![(-0.5, *v), (ng as f64 - 0.5, *v)],
+                    6,
+                    4,
+                    BLACK.mix(0.5).stroke_width(1),
+                ))
+                .map_err(e)?
+                .label(label.clone())
+                .legend(|(x, y)| PathElement::new(vec![(x, y), (x + 16, y)], BLACK.mix(0.5)));
+        }
+        let ns = p.series.len().max(1);
+        let slot = 0.8 / ns as f64;
+        for (k, name) in p.series.iter().enumerate() {
+            let col = color(k);
+            let mut elems: Vec<PathElement<(f64, f64)>> = Vec::new();
+            let mut rects = Vec::new();
+            let mut dots = Vec::new();
+            for (g, per) in p.values.iter().enumerate() {
+                let Some(b) = per.get(k).and_then(|v| box_stats(v)) else {
+                    continue;
+                };
+                let c = g as f64 - 0.4 + slot * (k as f64 + 0.5);
+                let w = slot * 0.38;
+                rects.push(Rectangle::new(
+                    [(c - w, b.q1), (c + w, b.q3)],
+                    col.mix(0.35).filled(),
+                ));
+                rects.push(Rectangle::new(
+                    [(c - w, b.q1), (c + w, b.q3)],
+                    col.stroke_width(1),
+                ));
+                elems.push(PathElement::new(
+                    vec![(c - w, b.median), (c + w, b.median)],
+                    col.stroke_width(2),
+                ));
+                elems.push(PathElement::new(
+                    vec![(c, b.q3), (c, b.hi)],
+                    col.stroke_width(1),
+                ));
+                elems.push(PathElement::new(
+                    vec![(c, b.q1), (c, b.lo)],
+                    col.stroke_width(1),
+                ));
+                elems.push(PathElement::new(
+                    vec![(c - w / 2.0, b.hi), (c + w / 2.0, b.hi)],
+                    col.stroke_width(1),
+                ));
+                elems.push(PathElement::new(
+                    vec![(c - w / 2.0, b.lo), (c + w / 2.0, b.lo)],
+                    col.stroke_width(1),
+                ));
+                dots.extend(
+                    b.outliers
+                        .iter()
+                        .map(|&y| Circle::new((c, y), 2, col.stroke_width(1))),
+                );
+            }
+            chart
+                .draw_series(rects)
+                .map_err(e)?
+                .label(name.clone())
+                .legend(move |(x, y)| {
+                    Rectangle::new([(x, y - 5), (x + 14, y + 5)], col.mix(0.5).filled())
+                });
+            chart.draw_series(elems).map_err(e)?;
+            chart.draw_series(dots).map_err(e)?;
+        }
+        chart
+            .configure_series_labels()
+            .background_style(WHITE.mix(0.85))
+            .border_style(BLACK.mix(0.3))
+            .label_font(("sans-serif", 11))
+            .position(SeriesLabelPosition::UpperRight)
+            .draw()
+            .map_err(e)?;
+    }
+    root.present().map_err(e)?;
+    Ok(())
+}
+
+/// Writes `stem.svg` and `stem.png` with box-plot panels in `cols` columns.
+pub fn write_boxes(
+    stem: &Path,
+    title: &str,
+    panels: &[BoxPanel],
+    cols: usize,
+    size: (u32, u32),
+) -> Result<()> {
+    register_font();
+    if let Some(d) = stem.parent() {
+        std::fs::create_dir_all(d)?;
+    }
+    let svg = stem.with_extension("svg");
+    let png = stem.with_extension("png");
+    draw_boxes(
+        SVGBackend::new(&svg, size).into_drawing_area(),
+        title,
+        panels,
+        cols,
+    )?;
+    draw_boxes(
+        BitMapBackend::new(&png, size).into_drawing_area(),
+        title,
+        panels,
+        cols,
+    )?;
+    Ok(())
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    #[test]
+    fn box_stats_quartiles_and_outliers() {
+        // 1..=9 and one far outlier: quartiles by linear interpolation on the 10 sorted values.
+        let mut v: Vec<f64> = (1..=9).map(f64::from).collect();
+        v.push(100.0);
+        v.push(f64::NAN);
+        let b = box_stats(&v).unwrap();
+        assert!((b.median - 5.5).abs() < 1e-12);
+        assert!((b.q1 - 3.25).abs() < 1e-12 && (b.q3 - 7.75).abs() < 1e-12);
+        assert_eq!(b.outliers, vec![100.0]);
+        assert_eq!((b.lo, b.hi), (1.0, 9.0));
+        assert!(box_stats(&[f64::NAN]).is_none());
+    }
 
     #[test]
     fn writes_svg_and_png() {
@@ -239,6 +488,19 @@ mod tests {
         assert_eq!(&png[1..4], b"PNG");
         let svg = std::fs::read_to_string(stem.with_extension("svg")).unwrap();
         assert!(svg.contains("<svg") && svg.contains("joint 1"));
+        let boxes = BoxPanel {
+            title: "durations".into(),
+            x_label: "payload (kg)".into(),
+            y_label: "s".into(),
+            groups: vec!["0".into(), "4".into()],
+            series: vec!["optimal".into(), "learned".into()],
+            values: vec![vec![x.clone(), x.clone()], vec![x.clone(), vec![]]],
+            hlines: vec![],
+        };
+        let stem = dir.join("boxes");
+        write_boxes(&stem, "test", &[boxes], 1, (600, 300)).unwrap();
+        let svg = std::fs::read_to_string(stem.with_extension("svg")).unwrap();
+        assert!(svg.contains("learned") && svg.contains("payload (kg)"));
         let _ = std::fs::remove_dir_all(dir);
     }
 }
