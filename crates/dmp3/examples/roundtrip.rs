@@ -6,7 +6,7 @@
 //! cargo run --release -p tomp-dmp3 --example roundtrip -- --method pointwise --m 30
 //! ```
 //! Options: `--m 10,20,30,50` `--method decoder|pointwise|lwr` `--phase linear|exp:<decay>`
-//! `--width h` `--steps N` `--ridge r` `--wp/--wv/--wa x` `--spatial` `--gate` `--seconds`
+//! `--width h` `--centres beta` `--uniform` `--steps N` `--ridge r` `--wp/--wv/--wa x` `--spatial` `--gate` `--seconds`
 //! `--free-end` `--minimax <iterations>` `--rk4-study` `--n <demos>` `--seed s` `--jerk J`
 //! `--tmin/--tmax s` `--dt s`.
 
@@ -15,7 +15,7 @@ use std::time::Instant;
 use rand::{Rng, SeedableRng};
 use rand_chacha::ChaCha8Rng;
 use tomp_dmp3::profiles::{Profile, sample, time_optimal_like};
-use tomp_dmp3::{DecodeOptions, Demo, Dmp, FitMethod, Phase, Settings, TimeScale};
+use tomp_dmp3::{Centres, DecodeOptions, Demo, Dmp, FitMethod, Phase, Settings, TimeScale};
 
 struct Args {
     ms: Vec<usize>,
@@ -95,6 +95,13 @@ fn parse() -> Args {
                 s.fit.weight_acceleration = val(i).parse().unwrap();
                 i += 1;
             }
+            "--centres" => {
+                s.centres = Centres::Clustered {
+                    strength: val(i).parse().unwrap(),
+                };
+                i += 1;
+            }
+            "--uniform" => s.centres = Centres::Uniform,
             "--spatial" => s.spatial_factor = true,
             "--gate" => s.phase_factor = true,
             "--seconds" => s.time_scale = TimeScale::Seconds,

@@ -6,7 +6,7 @@ use serde::{Deserialize, Serialize};
 use crate::decode::dot;
 use crate::model::{Gains, Response, solve_spd, symmetrize_and_ridge};
 use crate::types::differentiate;
-use crate::{Demo, Dmp, Error, FitMethod, FitSettings, Primitive, Weights};
+use crate::{Demo, Dmp, Error, FitMethod, FitSettings, Primitive, RowScale, Weights};
 
 /// End state of a primitive at \(t = \tau T\) per joint, from the decoder's affine map.
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
@@ -157,11 +157,28 @@ impl Dmp {
         let c = m + 1;
         let k = s.len();
         let tf = demo.duration();
-        let w2 = [
+        let mut w2 = [
             fit.weight_position.powi(2),
             fit.weight_velocity.powi(2),
             fit.weight_acceleration.powi(2),
         ];
+        if fit.row_scale == RowScale::Peak {
+            // Peaks over joints and samples of |e|, |T qd|, |T^2 qdd| (1 for a motion at rest).
+            let mut peak = [0.0f64; 3];
+            for i in 0..k {
+                for j in 0..nj {
+                    let ix = i * nj + j;
+                    peak[0] = peak[0].max((demo.q[ix] - goal[j]).abs());
+                    peak[1] = peak[1].max((tf * qd[ix]).abs());
+                    peak[2] = peak[2].max((tf * tf * qdd[ix]).abs());
+                }
+            }
+            for d in 0..3 {
+                if peak[d] > 1e-12 {
+                    w2[d] /= peak[d] * peak[d];
+                }
+            }
+        }
         // Decoder rows at the sample times: rows[(i * 3 + d) * c + col].
         let mut rows = vec![0.0; k * 3 * c];
         let mut tmp = vec![0.0; 4 * c];

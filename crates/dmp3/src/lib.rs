@@ -24,19 +24,24 @@
 //! jerk \(/\tau^3\)), which is what a planner needs for prolonging. [`TimeScale::Seconds`] reads
 //! eq. 5 literally (pole at \(-p/\tau\) in 1/s, weights in rad/s³).
 //!
-//! **Phase.** [`Phase::Linear`] (default, the authors' code): \(x = 1 - s\), centres evenly spaced in
-//! \(x\). [`Phase::Exponential`] (the paper's eq. 5d): \(x = e^{-a s}\), centres
-//! \(c_i = e^{-a s_i}\) evenly spaced in time. Either way the forcing is switched off at \(s = 1\),
+//! **Phase.** [`Phase::Linear`] (default, the authors' code): \(x = 1 - s\), centres
+//! \(c_i = 1 - s_i\). [`Phase::Exponential`] (the paper's eq. 5d): \(x = e^{-a s}\), centres
+//! \(c_i = e^{-a s_i}\); the centre times \(s_i\) are set by [`Settings::centres`]. Either way the forcing is switched off at \(s = 1\),
 //! after which the joint settles freely.
 //!
 //! **Forcing** (eq. 5e-5f), normalised radial basis functions:
 //! \[
 //! f(s) = \kappa\, \gamma(x)\, \frac{\sum_i \psi_i(x)\, w_i}{\sum_i \psi_i(x)},\qquad
 //! \psi_i(x) = \exp\Bigl(-\frac{(x - c_i)^2}{2\sigma_i^2}\Bigr),\qquad
-//! \sigma_i = \frac{|x'(s_i)|\,\Delta s}{\sqrt{2h}},\ \Delta s = \frac1{M-1},
+//! \sigma_i = \frac{|x'(s_i)|\,\Delta s_i}{\sqrt{2h}},
 //! \]
-//! so every basis function is \(\approx e^{-h (s - s_i)^2/\Delta s^2}\) in time (\(h\) = width
-//! factor; the paper's \(\sigma_i^2 = \alpha_x c_i/(2hM^2)\) heuristic is not used). \(\gamma(x) = x\)
+//! so every basis function is \(\approx e^{-h (s - s_i)^2/\Delta s_i^2}\) in time (\(h\) = width
+//! factor; the paper's \(\sigma_i^2 = \alpha_x c_i/(2hM^2)\) heuristic is not used). The centres
+//! \(s_i\) in time ([`Centres`], the same for every motion) are
+//! \(s_i = u_i - \beta \sin(2\pi u_i)/(2\pi)\), \(u_i = i/(M-1)\), with local spacing
+//! \(\Delta s_i = (1 - \beta \cos 2\pi u_i)/(M-1)\): default \(\beta = 0.3\), i.e. centres 0.7x the
+//! uniform spacing at both ends and 1.3x in the middle, where a time-optimal motion coasts
+//! ([`Centres::Uniform`] is \(\beta = 0\); the choice is measured below). \(\gamma(x) = x\)
 //! with [`Settings::phase_factor`], else 1. \(\kappa = g - y_{init}\) with
 //! [`Settings::spatial_factor`] (with a floor: \(|\kappa| \ge\) [`Settings::spatial_floor`], so a
 //! joint whose start and goal coincide keeps finite weights; the price is a sign jump of the
@@ -58,7 +63,7 @@
 //! [`Dmp::decode_into_with`] is the batch decode with a caller-owned [`DecodeScratch`] (no
 //! allocation once the buffers have grown).
 //!
-//! Integration accuracy against \(N = 8192\) (weights fitted to 30 of the test motions below,
+//! Integration accuracy against \(N = 8192\) (uniform centres; weights fitted to 30 of the test motions below,
 //! decoded at 1 kHz; median, max in brackets; `roundtrip --rk4-study --n 30`):
 //!
 //! | RK4 steps N | max pos err (rad) | max vel err (rad/s) | max acc err / peak (%) |
@@ -83,8 +88,11 @@
 //!   (one RK4 pass over \(M+1\) columns, interpolated exactly like the decoder) serves every
 //!   joint. In the default time scale the responses do not depend on the duration, so they are
 //!   computed once per [`Dmp`] and reused for every trajectory. The fit minimises
-//!   \(\sum_k w_p^2 \|e - \hat e\|^2 + w_v^2 \|T\dot q - \hat e'\|^2 + w_a^2\|T^2\ddot q - \hat e''\|^2
-//!   + \lambda \|w\|^2\) over the demo samples (normal equations, one Cholesky for all joints).
+//!   \(\sum_k w_p^2 \|e - \hat e\|^2 + w_v^2 \|T\dot q - \hat e'\|^2
+//!   \,+\, w_a^2\|T^2\ddot q - \hat e''\|^2 + \lambda \|w\|^2\) over the demo samples (normal equations, one Cholesky for all joints).
+//!   With [`RowScale::Peak`] the three kinds of rows are also divided by their peaks over the
+//!   motion (\(\max|e|\), \(\max|T\dot q|\), \(\max|T^2\ddot q|\)), so the row weights compare
+//!   relative errors; measured no better than the default absolute rows (below).
 //!
 //! With [`FitSettings::exact_end_state`] (default) every fit also meets the end state exactly,
 //! \(e(1) = e'(1) = e''(1) = 0\), as an equality constraint (the constrained least-squares
@@ -105,49 +113,148 @@
 //! [`Dmp::correct_end_state_in_place`] is the correction without the report (no allocation).
 //!
 //! ## Round trip (the numbers the issue asks for)
-//! 100 seeded motions from [`profiles::time_optimal_like`]: 6 joints, 250 Hz, jerk bound
-//! 5000 rad/s³, shaped like torque-limited time-optimal motions of the IRB1100 (critical joint at
-//! 60-160 rad/s² peak acceleration, speed limit 5-10 rad/s with a coast once reached, the other
-//! joints at random fractions, each joint its own acceleration/deceleration split), durations
-//! uniform in [0.2, 0.8] s. Errors are maxima over joints and samples per motion, then median
-//! (max) over motions; the acceleration error is relative to the motion's peak acceleration;
-//! "1 kHz" decodes between the samples the fit saw and compares with the exact motion. Default
-//! settings. Command: `cargo run --release -p tomp-dmp3 --example roundtrip`
+//! **Real time-optimal trajectories** (the primary test set: what the planner encodes): 1020
+//! torque-limited time-optimal trajectories of the IRB1100 from the tomp ground-truth dataset
+//! ("fixed" scenario, payloads 0-4 kg, 0.49-0.65 s, 4 ms samples, jerk limit 5000 rad/s³,
+//! measured jerks up to ~4300 rad/s³, peak accelerations ~80 rad/s²; every 5th trajectory of the
+//! first 20 chunks). Errors are maxima over joints and samples per trajectory, then median (max)
+//! over trajectories; the acceleration error is relative to the trajectory's peak acceleration.
+//! Command: `cargo run --release -p tomp-dmp3 --example study -- --real <file> --nreal 1020
+//! --nsyn 0 --m M [--uniform]` (the file format is in the example):
+//!
+//! | M | pos err (rad) | acc err / peak (%) | uniform centres: pos err (rad) | acc err / peak (%) |
+//! | --- | --- | --- | --- | --- |
+//! | 10 | 1.3e-2 (1.8e-2) | 31 (40) | 1.9e-2 (3.0e-2) | 35 (47) |
+//! | 20 | 6.6e-4 (1.0e-3) | 13.2 (18.6) | 8.2e-4 (1.2e-3) | 12.2 (18.4) |
+//! | **30** | **1.1e-4 (1.7e-4)** | **6.2 (8.9)** | 2.5e-4 (3.7e-4) | 7.5 (12.1) |
+//! | 50 | 2.7e-5 (4.0e-5) | 3.5 (5.6) | 2.7e-5 (4.0e-5) | 3.4 (5.1) |
+//!
+//! End state at every M: position within 1e-15 rad of the goal, velocity below 1e-14 rad/s (to
+//! rounding). Weights at M = 30: max \(|w|\) 5.3e3, 99th percentile 4.4e3 (uniform: 5.3e3, 4.2e3);
+//! the relative change \(\|w_a - w_b\|/\overline{\|w\|}\) between neighbouring trajectories of the
+//! dataset is 0.21 (uniform 0.22): as smooth across motions as before.
+//!
+//! **Synthetic motions**: 100 seeded motions from [`profiles::time_optimal_like`]: 6 joints,
+//! 250 Hz, jerk bound 5000 rad/s³, shaped like torque-limited time-optimal motions of the IRB1100
+//! (critical joint at 60-160 rad/s² peak acceleration, speed limit 5-10 rad/s with a coast once
+//! reached, the other joints at random fractions, each joint its own acceleration/deceleration
+//! split), durations uniform in [0.2, 0.8] s; "1 kHz" decodes between the samples the fit saw and
+//! compares with the exact motion. Default settings. Command:
+//! `cargo run --release -p tomp-dmp3 --example roundtrip`
 //!
 //! | M | pos err (rad) | vel err (rad/s) | acc err / peak (%) | same at 1 kHz (%) | end pos (rad) | end vel (rad/s) | max \|w\| |
 //! | --- | --- | --- | --- | --- | --- | --- | --- |
-//! | 10 | 2.2e-2 (1.2e-1) | 0.62 (2.6) | 43 (81) | 45 (81) | 4e-16 (2e-15) | 4e-15 (1e-14) | 7.1e3 |
-//! | 20 | 1.6e-3 (7.6e-3) | 0.11 (0.30) | 18 (39) | 18 (40) | 4e-16 (1e-15) | 4e-15 (1e-14) | 8.3e3 |
-//! | 30 | 3.9e-4 (1.7e-3) | 0.041 (0.12) | 11.4 (24) | 12.0 (25) | 4e-16 (9e-16) | 4e-15 (1e-14) | 7.5e3 |
-//! | 50 | 6.6e-5 (3.9e-4) | 0.014 (0.037) | 5.8 (13) | 6.7 (14) | 4e-16 (1e-15) | 4e-15 (1e-14) | 8.8e3 |
+//! | 10 | 1.3e-2 (7.3e-2) | 0.39 (1.9) | 35 (73) | 37 (74) | 4e-16 (2e-15) | 4e-15 (2e-14) | 6.8e3 |
+//! | 20 | 8.0e-4 (3.7e-3) | 0.10 (0.20) | 17 (32) | 18 (33) | 4e-16 (9e-16) | 4e-15 (1e-14) | 6.9e3 |
+//! | 30 | 2.5e-4 (7.6e-4) | 0.049 (0.10) | 11.6 (23) | 12.7 (23) | 4e-16 (2e-15) | 4e-15 (1e-14) | 8.6e3 |
+//! | 50 | 6.4e-5 (2.2e-4) | 0.019 (0.049) | 6.9 (14) | 7.8 (15) | 4e-16 (2e-15) | 4e-15 (1e-14) | 8.8e3 |
 //!
-//! By duration (`--tmin 0.2 --tmax 0.3` etc.), median (max):
+//! (Uniform centres, `--uniform`, M = 30: 3.9e-4 (1.7e-3) rad, 11.4 (24) %, 12.0 (25) % at 1 kHz;
+//! M = 50: 6.6e-5 (3.9e-4) rad, 5.8 (13) %.) By duration (`--tmin 0.2 --tmax 0.3` etc.), median
+//! (max):
 //!
-//! | T (s) | M | pos err (rad) | acc err / peak (%) | same at 1 kHz (%) |
-//! | --- | --- | --- | --- | --- |
-//! | 0.2-0.3 | 20 | 1.7e-4 (3.4e-4) | 8.3 (13) | 8.9 (15) |
-//! | 0.2-0.3 | 30 | 3.9e-5 (7.6e-5) | 4.8 (10) | 5.3 (10) |
-//! | 0.2-0.3 | 50 | 1.0e-5 (1.7e-5) | 2.1 (4.9) | 2.9 (4.9) |
-//! | 0.3-0.5 | 30 | 1.9e-4 (4.5e-4) | 9.2 (15) | 9.7 (16) |
-//! | 0.3-0.5 | 50 | 3.5e-5 (7.2e-5) | 4.6 (9.7) | 5.3 (9.7) |
-//! | 0.5-0.8 | 30 | 8.8e-4 (1.8e-3) | 15 (24) | 17 (28) |
-//! | 0.5-0.8 | 50 | 1.7e-4 (4.4e-4) | 8.8 (16) | 9.2 (16) |
+//! | T (s) | M | pos err (rad) | acc err / peak (%) | same at 1 kHz (%) | uniform centres: acc (%) |
+//! | --- | --- | --- | --- | --- | --- |
+//! | 0.2-0.3 | 20 | 1.6e-4 (3.1e-4) | 10.3 (18) | 11.4 (18) | 8.3 (13) |
+//! | 0.2-0.3 | 30 | 4.5e-5 (9.6e-5) | 6.2 (12.6) | 7.3 (13) | 4.8 (10) |
+//! | 0.2-0.3 | 50 | 9.1e-6 (1.9e-5) | 2.8 (6.6) | 3.7 (7.1) | 2.1 (4.9) |
+//! | 0.3-0.5 | 30 | 1.7e-4 (3.5e-4) | 10.7 (19) | 11.7 (20) | 9.2 (15) |
+//! | 0.3-0.5 | 50 | 4.0e-5 (9.5e-5) | 5.8 (12) | 6.9 (12) | 4.6 (9.7) |
+//! | 0.5-0.8 | 30 | 4.7e-4 (9.3e-4) | 14.2 (25) | 15.9 (25) | 15 (24) |
+//! | 0.5-0.8 | 50 | 1.2e-4 (2.5e-4) | 8.5 (18) | 10.0 (18) | 8.8 (16) |
 //!
-//! Against the targets at M = 30: the end state (within 1e-4 rad of the goal, below 1e-3 rad/s)
-//! is met exactly (to rounding) for every motion; the position error (< 1e-3 rad) at the median
-//! and for every motion up to 0.5 s (the worst long motion reaches 1.8e-3 rad); the acceleration
-//! error (< 5% of the peak) only at the median of the short motions (0.2-0.3 s, the durations of
-//! the paper's box scenario), with a worst case of 10%; on longer motions M = 50 is needed for
-//! the same accuracy. The limit is resolution, not the fit: 30 basis functions spaced \(T/29\)
-//! apart cannot follow acceleration corners ramped over \(A/J \approx 12\text{-}32\) ms once
-//! \(T/29\) exceeds that, and the error falls roughly as \(1/M\).
+//! **Against the targets at M = 30.** End state (within 1e-4 rad, below 1e-3 rad/s): met exactly
+//! (to rounding) on every trajectory. Position error (< 1e-3 rad): met on every real trajectory
+//! (worst 1.7e-4) and on every synthetic one (worst 7.6e-4; uniform centres reached 1.8e-3).
+//! Acceleration error (< 5 % of the peak): **not met** by least squares: real trajectories 6.2 %
+//! median, 8.9 % worst (uniform centres: 7.5 %, 12.1 %); synthetic 11.6 %, 23 %.
 //!
-//! ## Choosing the defaults (M = 30, the same 100 motions; median (max))
-//! `roundtrip --m 30 <options>`:
+//! **Is 5 % reachable at M = 30?** The best any weights can do at the samples is a linear
+//! program: minimise the largest acceleration error subject to the position error bound and the
+//! exact end state, on the exact affine map from the weights to the decoded samples
+//! (`examples/minimax_lp.rs`, clarabel; cross-checked by decoding the LP weights with the codec,
+//! which reproduces the LP optimum). On the 1020 real trajectories:
+//!
+//! | centres | position bound (rad) | acc err / peak (%), least squares | same, LP minimax (the bound) |
+//! | --- | --- | --- | --- |
+//! | uniform | 5e-4 | 7.5 (12.1) | 5.6 (9.6) |
+//! | **clustered 0.3 (default)** | 5e-4 | 6.2 (8.9) | **4.0 (5.4)** |
+//! | clustered 0.3 | 9e-4 | 6.2 (8.9) | 4.0 (5.4) |
+//! | clustered 0.3, the other 468 trajectories (study set) | 9e-4 | 6.0 (8.7) | 3.9 (4.95) |
+//! | clustered 0.3 | 2e-4 | 6.2 (8.9) | 4.1 (5.5) |
+//! | clustered 0.2 / 0.4 (300 trajectories) | 9e-4 | 7.0 (10.2) / 7.9 (12.3) | 4.4 (6.4) / 4.8 (6.8) |
+//! | clustered 0.3, M = 40 (300 trajectories) | 9e-4 | 4.5 (7.0) | 2.9 (3.9) |
+//!
+//! So at M = 30 the median target is reachable (4.0 % with an L∞ fit); the worst case sits right
+//! at the limit of the basis: even the best weights leave 5.4 % on the worst of 1020 real
+//! trajectories (4.95 % on the worst of the other 468), so 5 % on every trajectory is out of
+//! reach by about 0.4 points even in principle, and by 3.9 points for least squares; the
+//! position bound is not what limits it. The synthetic set: LP 7.4 % (15 %) at the samples,
+//! 10.5 % (20 %) at 1 kHz, against 11.6 % (23 %) and 12.7 % (23 %) for least squares. The LP
+//! costs ~90 ms CPU per trajectory (one hour for the ~37k training trajectories), its weights
+//! vary 20 % more between neighbouring motions (0.255 vs 0.211) and are not linear in the
+//! demonstration, so the default stays least squares; [`FitSettings::minimax_iterations`]
+//! (Lawson) gets most of the way (below) at a fraction of the cost.
+//!
+//! **Why: resolution.** The acceleration of a jerk-limited motion has corners (jumps of the jerk
+//! by \(J\)); a fixed smooth basis of resolution \(\delta\) misses a corner between centres by
+//! about \(J\delta/8\) (the best fit of a corner by linear pieces of length \(\delta\)). Real
+//! trajectories: \(\delta = 0.7\cdot T/29 \approx 14\) ms at the ends, where their corners are,
+//! \(J \approx 4000\) rad/s³: 7 rad/s², 9 % of an 80 rad/s² peak, the measured least-squares worst
+//! case; 5 % needs \(\delta \approx 8\) ms, i.e. about 50 basis functions (measured at M = 50:
+//! 3.5 %, 5.6 % least squares; M = 40 with the LP: 2.9 %, 3.9 %). The centres cannot follow the
+//! corners (they must be the same for every motion), and the width, the row weights and the
+//! phase variant move the error by tenths of a point (below).
+//!
+//! ## Choosing the defaults (M = 30; median (max))
+//! Real trajectories (`study`, 468 trajectories, a disjoint sample of the same dataset; the
+//! column "at the ends" is the share of trajectories whose worst acceleration error lies in
+//! the first / last 10 % of the motion); the synthetic columns are the 100 motions above:
+//!
+//! | options | real pos err (rad) | real acc (%) | at the ends (%) | synthetic pos err (rad) | synthetic acc (%) | 1 kHz (%) | encode (ms CPU) |
+//! | --- | --- | --- | --- | --- | --- | --- | --- |
+//! | uniform centres (old default) | 2.4e-4 (3.5e-4) | 7.2 (12.7) | 38 / 41 | 3.9e-4 (1.7e-3) | 11.4 (24) | 12.0 (25) | 0.25 |
+//! | `--centres 0.1` | 1.9e-4 (3.8e-4) | 7.0 (11.6) | 19 / 41 | 2.9e-4 (1.2e-3) | 10.8 (24) | 11.4 (24) | 0.24 |
+//! | `--centres 0.2` | 1.6e-4 (2.6e-4) | 7.1 (10.4) | 2 / 34 | 2.5e-4 (9.4e-4) | 11.5 (23) | 12.3 (23) | 0.24 |
+//! | `--centres 0.25` | 1.3e-4 (1.7e-4) | 6.2 (9.2) | 2 / 46 | 2.5e-4 (8.7e-4) | 11.4 (23) | 12.4 (24) | 0.26 |
+//! | **`--centres 0.3` (default)** | 1.1e-4 (1.4e-4) | 6.0 (8.7) | 1 / 26 | 2.5e-4 (7.6e-4) | 11.6 (23) | 12.7 (23) | 0.24 |
+//! | `--centres 0.35` | 1.5e-4 (1.8e-4) | 7.1 (10.3) | 0 / 2 | 2.6e-4 (7.0e-4) | 12.0 (22) | 12.7 (24) | 0.28 |
+//! | `--centres 0.5` | 1.6e-4 (2.6e-4) | 7.1 (13.4) | 0 / 0 | 3.1e-4 (8.1e-4) | 13.0 (24) | 13.6 (25) | 0.24 |
+//! | default, `--width 0.7` | 1.1e-4 (1.4e-4) | 6.0 (8.7) | 2 / 33 | 2.5e-4 (7.7e-4) | 11.1 (22) | 12.1 (22) | 0.26 |
+//! | default, `--wa 0.1` | 2.6e-4 (5.4e-4) | 6.0 (8.7) | 1 / 22 | 6.3e-4 (2.2e-3) | 11.6 (23) | 12.8 (23) | 0.24 |
+//! | default, `--wa 1` (acceleration rows only, in effect) | 4.4e-4 (1.0e-3) | 6.0 (8.7) | 1 / 20 | 1.3e-3 (5.4e-3) | 11.6 (23) | 12.9 (23) | 0.24 |
+//! | uniform, `--rowscale peak --wa 1` | 8.9e-4 (1.7e-3) | 6.7 (11.7) | 36 / 33 | 1.2e-3 (4.1e-3) | 11.1 (24) | 12.0 (25) | 0.26 |
+//! | uniform, `--minimax 20` | 1.4e-3 (2.7e-3) | 4.8 (7.7) | 34 / 42 | 1.0e-3 (9.1e-3) | 7.4 (18) | 10.0 (21) | 17 |
+//! | default, `--minimax 20` | 5.5e-4 (1.3e-3) | 4.1 (5.1) | 0 / 14 | 7.3e-4 (5.9e-3) | 7.9 (16) | 10.8 (20) | 17 |
+//! | default, `--minimax 20 --wa 0.003` | 1.6e-4 (3.0e-4) | 4.6 (6.1) | 0 / 14 | 3.6e-4 (1.5e-3) | 9.7 (19) | 12.0 (22) | 15 |
+//! | default, `--minimax 10 --wa 0.002` (real: the 1020 trajectories) | 1.3e-4 (2.5e-4) | 5.2 (7.0) | 0 / 15 | 2.7e-4 (9.2e-4) | 10.6 (21) | 12.2 (22) | 7.9 |
+//!
+//! With uniform centres four in five real trajectories have their worst acceleration error in
+//! the first or last 10 % of the motion (their sharpest corners: the ramps out of and into rest),
+//! while the middle of a time-optimal motion coasts at nearly zero acceleration; moving centres
+//! from the middle to the ends (\(\beta = 0.3\)) cuts the real worst case from 12.7 % to 8.7 % and
+//! halves the position error; beyond \(\beta \approx 0.3\) the middle becomes too coarse. The cost
+//! is on short synthetic motions, whose corners fall anywhere (0.2-0.3 s: 4.8 % to 6.2 %); the
+//! real trajectories decided. A refinement confined to the ends
+//! (density \(1 + a(e^{-s/\ell} + e^{-(1-s)/\ell})\), tried with \(a = 0.5\)-4,
+//! \(\ell = 0.03\)-0.2) was worse on real trajectories (6.4-9.1 %, 10-13 %) and is not offered.
+//! The width factor and the row weights move the acceleration error by less than 0.5 points;
+//! the acceleration row weight 0.01 keeps the position error 4x below pure acceleration fitting
+//! at the same acceleration error. Peak-normalised rows ([`RowScale::Peak`]) behave like the
+//! absolute rows with a larger acceleration weight. Lawson's minimax reweighting
+//! ([`FitSettings::minimax_iterations`]) converges in 10-20 iterations and gives the lowest
+//! peak errors measured (real 4.1 % median, 5.1 % worst), but with the default row weights the
+//! position error then exceeds 1e-3 rad; with the acceleration rows at 0.002 it stays below
+//! (5.2 %, 7.0 % on 1020 real trajectories), at 8-15 ms CPU per trajectory (30-60x least squares;
+//! 5-10 min CPU for the ~37k training trajectories), with a weight map that is no longer linear
+//! in the demonstration, and with little gain between the samples (synthetic 1 kHz: 12.2 % vs
+//! 12.7 %). It stays off by default; it is a switch for a planner that needs the last 1-2 points.
+//!
+//! Measured earlier with uniform centres (`roundtrip --m 30 <options>`, synthetic, median (max)):
 //!
 //! | options | pos err (rad) | acc err / peak (%) | end pos (rad) | end vel (rad/s) | max \|w\| |
 //! | --- | --- | --- | --- | --- | --- |
-//! | defaults (decoder fit, linear phase, exact end) | 3.9e-4 (1.7e-3) | 11.4 (24) | 4e-16 | 4e-15 | 7.5e3 |
+//! | then-defaults (decoder fit, linear phase, exact end, uniform centres) | 3.9e-4 (1.7e-3) | 11.4 (24) | 4e-16 | 4e-15 | 7.5e3 |
 //! | `--method pointwise` (eq. 9) | 6.8e-3 (1.9e-2) | 14.5 (35) | 4e-16 | 4e-15 | 7.8e3 |
 //! | `--method lwr` | 1.2e-2 (2.9e-2) | 32 (62) | 3e-16 | 3e-15 | 9.8e3 |
 //! | `--free-end` | 3.2e-4 (1.8e-3) | 11.4 (24) | 1.2e-4 (7.2e-4) | 6.5e-3 (1.9e-2) | 7.5e3 |
@@ -186,6 +293,10 @@
 //! 1.6x and encoding costs 10-15x more (per-joint normal matrices).
 //!
 //! ## Performance (this 2-core machine, shared; thread CPU time, median)
+//! With the clustered default (`cargo bench -p tomp-dmp3 --bench decode --
+//! "decode_cpu/(batch|stepwise)/N256|decode_cpu/encode|decode_cpu/baseline"`): batch 31.6 µs,
+//! stepwise 28.9 µs (0.23-0.25 µs per output sample), the exp-per-stage baseline 859 µs in the
+//! same run (27x), encoding 190 µs. Before the centre change:
 //! `cargo bench -p tomp-dmp3 --bench decode`: 6 joints, 30 basis functions, 0.5 s at 250 Hz
 //! (126 samples): batch 36 µs, stepwise 33 µs, i.e. **0.26-0.29 µs per output sample**
 //! (N = 256; N = 128: 0.17 µs, N = 512: 0.42-0.45 µs). A direct RK4 decoder that evaluates the
@@ -242,5 +353,5 @@ pub use decode::{DecodeOptions, DecodeScratch, Decoder, SampleMut};
 pub use encode::{EndCorrection, EndState};
 pub use error::Error;
 pub use model::Dmp;
-pub use settings::{FitMethod, FitSettings, Phase, Settings, TimeScale};
+pub use settings::{Centres, FitMethod, FitSettings, Phase, RowScale, Settings, TimeScale};
 pub use types::{Demo, Primitive, Trajectory, Weights};

@@ -4,7 +4,7 @@ use std::borrow::Cow;
 
 use nalgebra::DMatrix;
 
-use crate::{Error, Phase, Settings, TimeScale};
+use crate::{Centres, Error, Phase, Settings, TimeScale};
 
 /// Gains of the third-order system in normalised time, from the pole magnitude `p`:
 /// \(\dddot e = -p^3 e - 3p^2 \dot e - 3p \ddot e + f\).
@@ -48,7 +48,18 @@ impl Basis {
         let mut centres = Vec::with_capacity(m);
         let mut inv2var = Vec::with_capacity(m);
         for i in 0..m {
-            let si = i as f64 * ds;
+            let u = i as f64 * ds;
+            // Centre in time and the local centre spacing there.
+            let (si, ds) = match s.centres {
+                Centres::Uniform => (u, ds),
+                Centres::Clustered { strength } => {
+                    let w = 2.0 * std::f64::consts::PI * u;
+                    (
+                        (u - strength * w.sin() / (2.0 * std::f64::consts::PI)).clamp(0.0, 1.0),
+                        (1.0 - strength * w.cos()) * ds,
+                    )
+                }
+            };
             // sigma_i = |dx/ds|(s_i) * ds / sqrt(2h): locally psi_i ~ exp(-h (s - s_i)^2 / ds^2).
             let (c, slope) = match s.phase {
                 Phase::Linear => (1.0 - si, 1.0),
@@ -620,6 +631,45 @@ mod tests {
                 assert!(out.iter().all(|v| *v >= 0.0));
             }
         }
+    }
+
+    #[test]
+    fn clustered_centres_are_symmetric_denser_at_the_ends_and_uniform_at_zero() {
+        let uni = Basis::new(&Settings {
+            centres: Centres::Uniform,
+            ..Settings::default()
+        });
+        let zero = Basis::new(&Settings {
+            centres: Centres::Clustered { strength: 0.0 },
+            ..Settings::default()
+        });
+        assert_eq!(uni.centres, zero.centres);
+        assert_eq!(uni.inv2var, zero.inv2var);
+        let beta = 0.3;
+        let b = Basis::new(&Settings {
+            centres: Centres::Clustered { strength: beta },
+            ..Settings::default()
+        });
+        let m = b.centres.len();
+        // Linear phase: x = 1 - s, so the centres run from 1 down to 0.
+        assert_eq!((b.centres[0], b.centres[m - 1]), (1.0, 0.0));
+        for i in 0..m {
+            assert!((b.centres[i] + b.centres[m - 1 - i] - 1.0).abs() < 1e-14);
+            assert!((b.inv2var[i] - b.inv2var[m - 1 - i]).abs() < 1e-9 * b.inv2var[i]);
+        }
+        for w in b.centres.windows(2) {
+            assert!(w[1] < w[0]);
+        }
+        // Spacing ratio middle / ends close to (1 + beta) / (1 - beta) (sampled, so a bit less).
+        let end = b.centres[0] - b.centres[1];
+        let mid = b.centres[m / 2 - 1] - b.centres[m / 2];
+        let ratio = mid / end;
+        assert!(
+            (1.7..=(1.0 + beta) / (1.0 - beta)).contains(&ratio),
+            "{ratio}"
+        );
+        // Narrower basis functions where the centres are denser.
+        assert!(b.inv2var[0] > 3.0 * b.inv2var[m / 2]);
     }
 
     #[test]

@@ -8,9 +8,9 @@ use crate::Error;
 /// \(s = t / (\tau T) \in [0, 1]\).
 #[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
 pub enum Phase {
-    /// \(x = 1 - s\): the authors' code default; centres evenly spaced in \(x\). Default.
+    /// \(x = 1 - s\): the authors' code default; centres \(c_i = 1 - s_i\). Default.
     Linear,
-    /// \(x = e^{-a s}\) (the paper's eq. 5d); centres \(c_i = e^{-a s_i}\) evenly spaced in time.
+    /// \(x = e^{-a s}\) (the paper's eq. 5d); centres \(c_i = e^{-a s_i}\).
     Exponential {
         /// Decay \(a\) over the whole motion (dimensionless, > 0); \(x(T) = e^{-a}\).
         decay: f64,
@@ -26,6 +26,34 @@ pub enum TimeScale {
     /// Gains in 1/s as in the paper's eq. 5 read literally: the pole sits at \(-p/\tau\) whatever
     /// the duration (the weights then carry the forcing in rad/s³).
     Seconds,
+}
+
+/// Where the \(M\) basis centres sit along the normalised time \(s\) (the same for every motion,
+/// so weight \(i\) always means the same part of a motion).
+#[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
+pub enum Centres {
+    /// \(s_i = i/(M-1)\) (what settings serialised without this field mean).
+    Uniform,
+    /// \(s_i = u_i - \beta \sin(2\pi u_i)/(2\pi)\), \(u_i = i/(M-1)\): denser near both ends (local
+    /// spacing \((1 - \beta\cos 2\pi u)\,\Delta u\), ratio \((1+\beta)/(1-\beta)\) between the middle and
+    /// the ends), where every rest-to-rest motion has its first and last acceleration ramps.
+    /// Default with \(\beta = 0.3\) (crate docs: measured on real time-optimal trajectories).
+    Clustered {
+        /// \(\beta \in [0, 1)\) (dimensionless; 0 is uniform).
+        strength: f64,
+    },
+}
+
+/// How the decoder fit scales its position, velocity and acceleration rows.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize, Default)]
+pub enum RowScale {
+    /// Rows in normalised-time units (\(e\), \(T\dot q\), \(T^2\ddot q\)) times the row weights.
+    /// Default.
+    #[default]
+    Absolute,
+    /// Each kind of row additionally divided by its peak over the motion (all joints and samples),
+    /// so the row weights compare relative errors whatever the duration and amplitude.
+    Peak,
 }
 
 /// Which fit `encode` uses.
@@ -65,6 +93,9 @@ pub struct FitSettings {
     /// smallest *maximum* acceleration error (0 = plain least squares; each iteration refits
     /// every joint with its own normal matrix). Default 0.
     pub minimax_iterations: usize,
+    /// Scaling of the decoder-fit rows. Default [`RowScale::Absolute`].
+    #[serde(default)]
+    pub row_scale: RowScale,
 }
 
 impl Default for FitSettings {
@@ -77,6 +108,7 @@ impl Default for FitSettings {
             weight_acceleration: 0.01,
             exact_end_state: true,
             minimax_iterations: 0,
+            row_scale: RowScale::Absolute,
         }
     }
 }
@@ -91,9 +123,14 @@ pub struct Settings {
     pub p: f64,
     /// Phase variant. Default [`Phase::Linear`].
     pub phase: Phase,
-    /// Width factor \(h\) (> 0): basis \(i\) is \(\approx e^{-h (s - s_i)^2 / \Delta s^2}\) in normalised
-    /// time, with centre spacing \(\Delta s = 1/(M-1)\); larger is narrower. Default 1.
+    /// Width factor \(h\) (> 0): basis \(i\) is \(\approx e^{-h (s - s_i)^2 / \Delta s_i^2}\) in
+    /// normalised time, with \(\Delta s_i\) the local centre spacing (\(1/(M-1)\) for uniform
+    /// centres); larger is narrower. Default 1.
     pub width: f64,
+    /// Placement of the basis centres. Default [`Centres::Clustered`] with strength 0.3;
+    /// settings serialised before this field existed deserialise as [`Centres::Uniform`].
+    #[serde(default = "uniform_centres")]
+    pub centres: Centres,
     /// Multiply the forcing by the spatial factor \(g - y_{init}\) (paper's eq. 5e). Default `false`.
     pub spatial_factor: bool,
     /// Floor of \(|g - y_{init}|\) used in the spatial factor, so a joint with start ≈ goal keeps
@@ -110,6 +147,10 @@ pub struct Settings {
     pub fit: FitSettings,
 }
 
+fn uniform_centres() -> Centres {
+    Centres::Uniform
+}
+
 impl Default for Settings {
     fn default() -> Self {
         Self {
@@ -117,6 +158,7 @@ impl Default for Settings {
             p: 11.0,
             phase: Phase::Linear,
             width: 1.0,
+            centres: Centres::Clustered { strength: 0.3 },
             spatial_factor: false,
             spatial_floor: 0.01,
             phase_factor: false,
@@ -180,6 +222,11 @@ impl Settings {
         if !(self.width.is_finite() && self.width > 0.0) {
             return Err(bad("width", self.width, "must be finite and > 0"));
         }
+        if let Centres::Clustered { strength } = self.centres
+            && !(strength.is_finite() && (0.0..1.0).contains(&strength))
+        {
+            return Err(bad("centres.strength", strength, "must be in [0, 1)"));
+        }
         if !(self.spatial_floor.is_finite() && self.spatial_floor > 0.0) {
             return Err(bad(
                 "spatial_floor",
@@ -237,6 +284,36 @@ mod tests {
                 ..
             })
         ));
+    }
+
+    #[test]
+    fn centre_strength_is_checked_and_old_settings_mean_uniform_centres() {
+        for bad_strength in [1.0, -0.1, f64::NAN] {
+            let s = Settings {
+                centres: Centres::Clustered {
+                    strength: bad_strength,
+                },
+                ..Settings::default()
+            };
+            assert!(matches!(
+                s.validate(),
+                Err(Error::InvalidSetting {
+                    name: "centres.strength",
+                    ..
+                })
+            ));
+        }
+        // Settings serialised before the `centres` / `row_scale` fields existed.
+        let mut v = serde_json::to_value(Settings::default()).unwrap();
+        v.as_object_mut().unwrap().remove("centres");
+        v["fit"].as_object_mut().unwrap().remove("row_scale");
+        let old: Settings = serde_json::from_value(v).unwrap();
+        assert_eq!(old.centres, Centres::Uniform);
+        assert_eq!(old.fit.row_scale, RowScale::Absolute);
+        assert_eq!(
+            Settings::default().centres,
+            Centres::Clustered { strength: 0.3 }
+        );
     }
 
     #[test]

@@ -614,3 +614,44 @@ fn minimax_reweighting_lowers_the_peak_acceleration_error() {
     let (plain, minimax) = (err(0), err(3));
     assert!(minimax < 0.9 * plain, "{minimax} vs {plain}");
 }
+
+#[test]
+fn peak_row_scaling_equals_absolute_rows_with_hand_scaled_weights() {
+    let traj = motion(0.45, 21);
+    let demo = Demo::from_trajectory(&traj);
+    let dmp = Dmp::new(Settings::default()).unwrap();
+    let nj = traj.n_joints;
+    let k = traj.times.len();
+    let tf = traj.duration();
+    let (mut pe, mut pv, mut pa) = (0.0f64, 0.0f64, 0.0f64);
+    for i in 0..k {
+        for j in 0..nj {
+            let ix = i * nj + j;
+            pe = pe.max((traj.q[ix] - traj.q[(k - 1) * nj + j]).abs());
+            pv = pv.max((tf * traj.qd[ix]).abs());
+            pa = pa.max((tf * tf * traj.qdd[ix]).abs());
+        }
+    }
+    let peak = FitSettings {
+        row_scale: tomp_dmp3::RowScale::Peak,
+        weight_position: 1.0,
+        weight_velocity: 0.5,
+        weight_acceleration: 2.0,
+        ..FitSettings::default()
+    };
+    let by_hand = FitSettings {
+        row_scale: tomp_dmp3::RowScale::Absolute,
+        weight_position: 1.0 / pe,
+        weight_velocity: 0.5 / pv,
+        weight_acceleration: 2.0 / pa,
+        ..peak
+    };
+    let a = dmp.encode_with(&demo, &peak).unwrap();
+    let b = dmp.encode_with(&demo, &by_hand).unwrap();
+    let scale = a.weights.max_abs();
+    let diff = max_abs_diff(a.weights.as_flat(), b.weights.as_flat());
+    assert!(diff < 1e-9 * scale, "{diff} vs {scale}");
+    // And it is a different fit from the default absolute rows (the scaling matters).
+    let c = dmp.encode(&demo).unwrap();
+    assert!(max_abs_diff(a.weights.as_flat(), c.weights.as_flat()) > 1e-3 * scale);
+}
