@@ -6,11 +6,39 @@
 mod box_queries;
 
 use std::time::Instant;
-use tomp_optimal::{RobotDynamics, Settings, Status, Workspace};
+use tomp_optimal::{QpSolver, RobotDynamics, Settings, Status, Workspace};
 
 fn pct(v: &mut [f64], p: f64) -> f64 {
     v.sort_by(|a, b| a.partial_cmp(b).unwrap());
     v[((v.len() - 1) as f64 * p).round() as usize]
+}
+
+/// On-CPU time of this thread (ns), `clock_gettime(CLOCK_THREAD_CPUTIME_ID)` (Linux; None
+/// elsewhere): per-solve CPU time is robust to the load of a shared machine, unlike wall time.
+/// Declared directly (one libc call in an example does not warrant a dependency).
+#[cfg(target_os = "linux")]
+fn thread_cpu_ns() -> Option<u64> {
+    #[repr(C)]
+    struct Timespec {
+        tv_sec: i64,
+        tv_nsec: i64,
+    }
+    unsafe extern "C" {
+        fn clock_gettime(clock: i32, tp: *mut Timespec) -> i32;
+    }
+    const CLOCK_THREAD_CPUTIME_ID: i32 = 3;
+    let mut ts = Timespec {
+        tv_sec: 0,
+        tv_nsec: 0,
+    };
+    // SAFETY: `ts` is a valid, writable timespec; the call only writes it.
+    let rc = unsafe { clock_gettime(CLOCK_THREAD_CPUTIME_ID, &mut ts) };
+    (rc == 0).then(|| ts.tv_sec as u64 * 1_000_000_000 + ts.tv_nsec as u64)
+}
+
+#[cfg(not(target_os = "linux"))]
+fn thread_cpu_ns() -> Option<u64> {
+    None
 }
 
 fn main() {
@@ -26,6 +54,11 @@ fn main() {
             .ok()
             .and_then(|v| v.parse().ok())
             .unwrap_or(Settings::default().tol_step),
+        qp_solver: match std::env::var("QP").as_deref() {
+            Ok("clarabel") => QpSolver::Clarabel,
+            Ok("structured") => QpSolver::Structured,
+            _ => Settings::default().qp_solver,
+        },
         ..Settings::default()
     };
     let seed = arg(5, 1.0) as u64;
@@ -45,16 +78,21 @@ fn main() {
     let queries = box_queries::box_queries(&robot.model, count, seed);
     let mut ws = Workspace::new(robot.nv(), &settings);
     let (mut times, mut iters, mut qpt) = (vec![], vec![], vec![]);
+    let mut cpu = vec![];
     let mut status = std::collections::BTreeMap::new();
     let mut durations = vec![];
     let t_all = Instant::now();
     for (i, q) in queries.iter().enumerate() {
         robot.set_payload(q.payload_mass, q.payload_com).unwrap();
         let t = Instant::now();
+        let c0 = thread_cpu_ns();
         let sol = ws
             .solve(&mut robot, &q.q_start, &q.q_goal, &settings)
             .unwrap();
         let el = t.elapsed().as_secs_f64() * 1e3;
+        if let (Some(a), Some(b)) = (c0, thread_cpu_ns()) {
+            cpu.push((b - a) as f64 * 1e-6);
+        }
         times.push(el);
         qpt.push(sol.qp_time * 1e3);
         iters.push(sol.iterations as f64);
@@ -80,8 +118,8 @@ fn main() {
     }
     let tot = t_all.elapsed().as_secs_f64();
     println!(
-        "settings: N {} jerk {} penalty {:e}",
-        settings.intervals, settings.jerk_limit, settings.jerk_penalty
+        "settings: N {} jerk {} penalty {:e} qp {:?}",
+        settings.intervals, settings.jerk_limit, settings.jerk_penalty, settings.qp_solver
     );
     println!("status: {status:?}");
     println!(
@@ -95,6 +133,16 @@ fn main() {
         pct(&mut iters, 1.0),
         tot
     );
+    if !cpu.is_empty() {
+        let mean = cpu.iter().sum::<f64>() / cpu.len() as f64;
+        println!(
+            "cpu ms per solve (thread on-CPU time): median {:.2} p95 {:.2} max {:.2} mean {:.2}",
+            pct(&mut cpu.clone(), 0.5),
+            pct(&mut cpu.clone(), 0.95),
+            pct(&mut cpu.clone(), 1.0),
+            mean
+        );
+    }
     let mean_t = durations.iter().sum::<f64>() / durations.len() as f64;
     println!("mean duration {mean_t:.5} s");
     if let Ok(path) = std::env::var("QUERIES_JSON") {

@@ -1,5 +1,6 @@
 //! Time-optimal, torque-limited rest-to-rest motion for serial robot arms (the ground truth of
-//! eq. (1) of the paper), by sequential quadratic programming on Clarabel.
+//! eq. (1) of the paper), by sequential quadratic programming on a structured (banded) interior-point
+//! QP solver, with Clarabel as the selectable reference backend.
 //!
 //! # Problem
 //!
@@ -63,8 +64,8 @@
 //! unique and conditions the problem (measured cost: +0.29 % duration on average). Each SQP
 //! iteration solves the convex QP `min f̂(z) + ρ/2 ‖W(z - z_0)‖²` (`f̂`: `f` with `u^{-1/2}` replaced
 //! by its second-order model) subject to the linear(ised) constraints and a trust region
-//! `T ∈ [T_0 (1-δ), 2 T_0]`, on Clarabel with a fixed sparsity pattern (the solver object and its
-//! symbolic factorisation are reused through `update_data`). The QPs are solved loosely
+//! `T ∈ [T_0 (1-δ), 2 T_0]` (the QP solvers are described in the next section). The QPs are
+//! solved loosely
 //! (interior-point tolerances 1e-4, no iterative refinement, no equilibration: the rows are
 //! already scaled) until a step is rejected or the relative change of `u` drops below 1e-4, and
 //! accurately (1e-7, iterative refinement) from then on; a step rejected after a loose QP is
@@ -75,6 +76,40 @@
 //! `u` below `tol_step` and largest scaled knot violation below `tol_feasibility`. Reported:
 //! iterations, the largest knot violation and the stationarity residual `‖ρ W² d‖_∞` of the
 //! last QP (the only term by which the QP's KKT conditions differ from the NLP's).
+//!
+//! # QP solvers
+//!
+//! [`QpSolver::Structured`] (default) eliminates the equality constraints (exact integration
+//! and the rest conditions) with a local null-space basis. Per joint, with `a'_0 = a'_N = 0` the
+//! end conditions are two moments of the interior accelerations,
+//! `Σ_m a'_m = 0` and `σ² Σ_m (N-m) a'_m = Δq`, so the second differences span their null space:
+//! a coefficient `θ_p` (`p = 2..N-2`) moves only the knots `p-1, p, p+1`, by
+//!
+//! ```math
+//! \delta q' = \sigma^2\left(\tfrac16, \tfrac23, \tfrac16\right)\theta_p,\qquad
+//! v' = \sigma\left(\tfrac12, 0, -\tfrac12\right)\theta_p,\qquad
+//! a' = (1, -2, 1)\,\theta_p
+//! ```
+//!
+//! (a uniform cubic B-spline). Every feasible point is `z = z_p + Z θ` with a particular
+//! solution `z_p` (the current accelerations with the two moments corrected, integrated
+//! exactly), and the QP in `(θ, u)` has only inequality rows. With `θ` ordered knot-major, a
+//! torque row (all joints at one knot) spans 3 knots and a jerk row 4 knots of one joint, so the
+//! interior-point normal matrix `Zᵀ(P + Gᵀ Z_d S⁻¹ G)Z` is banded with half-bandwidth `3 n`
+//! (`n (N-3) = 174` unknowns for 6 joints and `N = 32`, bandwidth 18) plus the global `u` as a
+//! dense border, eliminated by a scalar Schur complement. A Mehrotra predictor-corrector method
+//! factors it by a band Cholesky (about 30 k multiply-adds per factorisation), and both sides of
+//! a two-sided row share one rank-one term. Every QP starts at the current iterate (`θ = 0`);
+//! after the first of an attempt with the previous QP's multipliers (slacks and multipliers
+//! raised to at least 1e-4), the first with slacks at least 1 and multipliers 0.1: 4.5 instead
+//! of 11.9 interior-point iterations per QP (least-squares cold start), measured. The equality
+//! multipliers, which the merit penalty `μ` uses, are recovered from the stationarity conditions
+//! by a recursion over the knots. A unit test solves every QP of several SQP runs with both
+//! solvers and compares solutions, objectives and multipliers.
+//!
+//! [`QpSolver::Clarabel`] solves the same QP (595 variables, 1922 rows) with Clarabel 0.11 and a
+//! fixed sparsity pattern (the solver object and its symbolic factorisation are reused through
+//! `update_data`; no presolve, no equilibration).
 //!
 //! # Initial guess, warm start and retry policy
 //!
@@ -106,12 +141,11 @@
 //!   independently in CasADi, `N = 96`, no regulariser): +0.46 % to +0.74 % longer on IRB 1100
 //!   box-to-box queries.
 //! - Cost: on 200 random IRB 1100 box-to-box queries all solved on the first attempt with a
-//!   median of 14 SQP iterations (p95 18, max 22); about 0.11 s of CPU time per solve (3.1x
-//!   less than with accurate QPs throughout and the 1e-3 filter cap: 27 iterations, 0.34 s;
-//!   durations within 0.01 %), 99 % of it inside Clarabel (595 variables, 1922 rows, 8-11
-//!   interior-point iterations per loose QP, about 60 % of the time in the QDLDL factorisation).
-//!   This is still about 5x above the 20 ms target: a structured (banded, Riccati-like) QP
-//!   solver would be needed.
+//!   median of 14 SQP iterations (p95 17, max 22). CPU time per solve on one core, same session:
+//!   median 11.5 ms, mean 13.1 ms with the structured QP solver against a mean of 102 ms with
+//!   Clarabel (7.5x fewer instructions; durations within −0.006 … +0.012 % of each other;
+//!   `examples/sweep.rs`, numbers in `/work/notes/bench-optimal-2.md`). Clarabel spent 99 % of
+//!   its time in the sparse LDLᵀ of a 2517-row KKT system, 8-11 interior-point iterations per QP.
 //! - Jerk limit: on 20 IRB 1100 box-to-box queries the default 5000 rad/s³ costs 1.5 % of
 //!   duration against an unbounded jerk (2500 rad/s³: 5.8 %; 10 000 rad/s³ and above: no
 //!   measurable cost at `N = 32`, whose 9 ms steps already bound the jerk). method.md measured that
@@ -136,10 +170,12 @@
 //! None.
 #![deny(missing_docs)]
 
+mod bandqp;
 mod batch;
 mod dynamics;
 mod error;
 mod model;
+mod reduced;
 mod settings;
 mod solver;
 mod trajectory;
@@ -149,7 +185,7 @@ pub use dynamics::{PlanarTwoLink, PrismaticAxes, RobotDynamics};
 pub use error::OptimalError;
 pub use model::ModelDynamics;
 
-pub use settings::{DEFAULT_JERK_LIMIT, Settings};
+pub use settings::{DEFAULT_JERK_LIMIT, QpSolver, Settings};
 pub use solver::{Check, Solution, Status, Workspace};
 pub use trajectory::{Samples, Trajectory};
 

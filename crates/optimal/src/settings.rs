@@ -6,6 +6,19 @@ use serde::{Deserialize, Serialize};
 /// Default jerk limit for every joint (rad/s³). See the crate docs for the measured trade-off.
 pub const DEFAULT_JERK_LIMIT: f64 = 5000.0;
 
+/// Solver of the SQP's QP subproblems.
+#[derive(Clone, Copy, Debug, Default, PartialEq, Eq, Serialize, Deserialize)]
+pub enum QpSolver {
+    /// The banded interior-point method on the null space of the equality constraints
+    /// (175 variables, half-bandwidth 18, plus the time variable for 6 joints and `N = 32`;
+    /// see the crate docs), warm-started from the previous QP. About 8x less CPU time than
+    /// Clarabel on the IRB 1100 sweep, durations within 0.013 % of it (measured, crate docs).
+    #[default]
+    Structured,
+    /// Clarabel 0.11 on the full sparse QP (595 variables, 1922 rows for 6 joints, `N = 32`).
+    Clarabel,
+}
+
 /// Settings of the time-optimal solver.
 #[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
 pub struct Settings {
@@ -45,6 +58,9 @@ pub struct Settings {
     pub retries: usize,
     /// Print one line per SQP iteration to stderr. Default false.
     pub verbose: bool,
+    /// QP solver of the SQP iterations. Default [`QpSolver::Structured`].
+    #[serde(default)]
+    pub qp_solver: QpSolver,
 }
 
 impl Default for Settings {
@@ -63,6 +79,7 @@ impl Default for Settings {
             check_tolerance: 1.001,
             retries: 2,
             verbose: false,
+            qp_solver: QpSolver::default(),
         }
     }
 }

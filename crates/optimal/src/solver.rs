@@ -5,7 +5,9 @@
 // chains would hide the (k, j) indexing that the maths is written in.
 #![allow(clippy::needless_range_loop)]
 
-use crate::{OptimalError, RobotDynamics, Settings, Trajectory};
+use crate::bandqp::{QpStatus, Tolerances};
+use crate::reduced::Reduced;
+use crate::{OptimalError, QpSolver, RobotDynamics, Settings, Trajectory};
 use clarabel::algebra::CscMatrix;
 use clarabel::solver::{DefaultSettings, DefaultSolver, IPSolver, SolverStatus, SupportedConeT};
 use serde::{Deserialize, Serialize};
@@ -67,7 +69,7 @@ pub struct Solution {
     pub check: Check,
     /// Wall time of the whole solve (s).
     pub solve_time: f64,
-    /// Wall time spent inside Clarabel (s).
+    /// Wall time spent inside the QP solver (s).
     pub qp_time: f64,
     /// Human-readable reason when not `Solved` (empty otherwise).
     pub message: String,
@@ -197,6 +199,13 @@ pub struct Workspace {
     b: Vec<f64>,
     cones: Vec<SupportedConeT<f64>>,
     solver: Option<DefaultSolver<f64>>,
+    reduced: Reduced,
+    qp_iters: usize,
+    /// Test hook: solve every QP with both backends at tight tolerances and record the largest
+    /// differences per QP: primal (scaled units), multipliers (relative to the largest), QP
+    /// objective (relative) and time variable `u` (relative).
+    #[cfg(test)]
+    cross_check: Option<Vec<[f64; 4]>>,
     qp_tight: bool,
     qp_x: Vec<f64>,
     qp_z: Vec<f64>,
@@ -288,6 +297,10 @@ impl Workspace {
                 SupportedConeT::NonnegativeConeT(m - m_eq),
             ],
             solver: None,
+            reduced: Reduced::default(),
+            qp_iters: 0,
+            #[cfg(test)]
+            cross_check: None,
             qp_tight: false,
             qp_x: vec![0.0; nz],
             qp_z: vec![0.0; m],
@@ -484,6 +497,7 @@ impl Workspace {
             };
         }
 
+        self.reduced.forget_warm_start();
         let mut rho = 1e-3 * 10f64.powi(attempt as i32);
         let mut delta = 0.3;
         let mut mu = 1e-3;
@@ -508,7 +522,7 @@ impl Workspace {
             let u_hi = u0 / ((1.0 - delta) * (1.0 - delta));
             self.assemble(rho, u_lo, u_hi);
             let tq = Instant::now();
-            let st = self.solve_qp(tight)?;
+            let st = self.solve_qp(tight, settings.qp_solver)?;
             let qp_ms = tq.elapsed().as_secs_f64() * 1e3;
             *qp_time += qp_ms * 1e-3;
             let ok = matches!(st, SolverStatus::Solved | SolverStatus::AlmostSolved)
@@ -593,7 +607,7 @@ impl Workspace {
             let (_, vmax_row) = self.violation(dynamics);
             report.constraint_violation = vmax_row;
             if settings.verbose {
-                let qp_it = self.solver.as_ref().map_or(0, |s| s.solution.iterations);
+                let qp_it = self.qp_iters;
                 eprintln!(
                     "it {iterations:3} T {:.6} alpha {alpha:.3} acc {accepted} viol {viol_sum:.2e} max {vmax_row:.2e} step {step_norm:.2e} rho {rho:.1e} delta {delta:.2e} mu {mu:.2e} lam {lam:.2e} dphi {dphi:.2e} qp {st:?}/{qp_it} {:.2} ms",
                     self.duration(self.z[0]),
@@ -1053,13 +1067,41 @@ impl Workspace {
         self.a.finish();
     }
 
-    /// Solves the assembled QP; `tight` selects the accurate interior-point settings (see
-    /// [`qp_settings`]). Only the values change between calls, so Clarabel keeps its symbolic
-    /// factorisation; switching the accuracy only replaces the (mutable) tolerance settings.
-    fn solve_qp(&mut self, tight: bool) -> Result<SolverStatus, OptimalError> {
+    /// Solves the assembled QP with `backend`; `tight` selects the accurate interior-point
+    /// settings (see [`qp_settings`] and [`structured_tolerances`]). Only the values change
+    /// between calls, so Clarabel keeps its symbolic factorisation (switching the accuracy only
+    /// replaces the mutable tolerance settings) and the structured solver its reduced pattern.
+    fn solve_qp(&mut self, tight: bool, backend: QpSolver) -> Result<SolverStatus, OptimalError> {
         let (Some(p), Some(a)) = (self.p.csc.as_ref(), self.a.csc.as_ref()) else {
             return Err(OptimalError::QpSetup("QP not assembled".into()));
         };
+        #[cfg(test)]
+        if self.cross_check.is_some() {
+            return self.solve_qp_both();
+        }
+        if backend == QpSolver::Structured {
+            let (st, it) = self.reduced.solve(
+                self.nv,
+                self.big_n,
+                self.m_eq,
+                p,
+                &self.qv,
+                a,
+                &self.b,
+                &self.z,
+                &self.dq,
+                self.qs,
+                &structured_tolerances(tight),
+                &mut self.qp_x,
+                &mut self.qp_z,
+            );
+            self.qp_iters = it;
+            return Ok(match st {
+                QpStatus::Solved => SolverStatus::Solved,
+                QpStatus::MaxIterations => SolverStatus::MaxIterations,
+                QpStatus::NumericalError => SolverStatus::NumericalError,
+            });
+        }
         let mut updated = false;
         if let Some(s) = self.solver.as_mut() {
             updated = s.update_data(&p.nzval, &self.qv, &a.nzval, &self.b).is_ok();
@@ -1076,9 +1118,79 @@ impl Workspace {
         self.qp_tight = tight;
         let s = self.solver.as_mut().expect("solver set");
         s.solve();
+        self.qp_iters = s.solution.iterations as usize;
         self.qp_x.copy_from_slice(&s.solution.x);
         self.qp_z.copy_from_slice(&s.solution.z);
         Ok(s.solution.status)
+    }
+
+    /// Test hook behind `cross_check`: Clarabel and the structured backend on the same QP,
+    /// both at tight tolerances; Clarabel's solution is the one the SQP continues with.
+    #[cfg(test)]
+    fn solve_qp_both(&mut self) -> Result<SolverStatus, OptimalError> {
+        let (Some(p), Some(a)) = (self.p.csc.as_ref(), self.a.csc.as_ref()) else {
+            return Err(OptimalError::QpSetup("QP not assembled".into()));
+        };
+        let tol = Tolerances {
+            gap_abs: 1e-10,
+            gap_rel: 1e-10,
+            feas: 1e-10,
+            max_iter: 200,
+            refine: true,
+        };
+        let (mut xs, mut zs) = (vec![0.0; self.nz], vec![0.0; self.m]);
+        let (st_s, _) = self.reduced.solve(
+            self.nv, self.big_n, self.m_eq, p, &self.qv, a, &self.b, &self.z, &self.dq, self.qs,
+            &tol, &mut xs, &mut zs,
+        );
+        let mut set = qp_settings(true);
+        set.tol_gap_abs = 1e-10;
+        set.tol_gap_rel = 1e-10;
+        set.tol_feas = 1e-10;
+        set.tol_ktratio = 1e-8;
+        let mut cl = DefaultSolver::new(p, &self.qv, a, &self.b, &self.cones, set)
+            .map_err(|e| OptimalError::QpSetup(e.to_string()))?;
+        cl.solve();
+        let st = cl.solution.status;
+        if st_s == QpStatus::Solved && matches!(st, SolverStatus::Solved) {
+            let dx = (0..self.nz)
+                .map(|i| (xs[i] - cl.solution.x[i]).abs() * self.w2[i].sqrt())
+                .fold(0.0, f64::max);
+            let zmax = cl.solution.z.iter().fold(1.0f64, |m, v| m.max(v.abs()));
+            let dz = (0..self.m)
+                .map(|i| (zs[i] - cl.solution.z[i]).abs())
+                .fold(0.0, f64::max)
+                / zmax;
+            // QP objective of both points (P is the upper triangle).
+            let obj = |x: &[f64]| {
+                let mut f = 0.0;
+                for c in 0..p.n {
+                    for e in p.colptr[c]..p.colptr[c + 1] {
+                        let r = p.rowval[e];
+                        let k = if r == c { 0.5 } else { 1.0 };
+                        f += k * p.nzval[e] * x[r] * x[c];
+                    }
+                    f += self.qv[c] * x[c];
+                }
+                f
+            };
+            let (fs, fc) = (obj(&xs), obj(&cl.solution.x));
+            let df = (fs - fc).abs() / (1.0 + fc.abs());
+            let du = (xs[0] - cl.solution.x[0]).abs() / cl.solution.x[0].abs();
+            self.cross_check
+                .as_mut()
+                .expect("hook on")
+                .push([dx, dz, df, du]);
+        } else {
+            self.cross_check
+                .as_mut()
+                .expect("hook on")
+                .push([f64::INFINITY; 4]);
+        }
+        self.qp_iters = cl.solution.iterations as usize;
+        self.qp_x.copy_from_slice(&cl.solution.x);
+        self.qp_z.copy_from_slice(&cl.solution.z);
+        Ok(st)
     }
 
     /// Physical-unit trajectory from the current iterate; the end states are snapped exactly.
@@ -1295,6 +1407,19 @@ fn qp_settings(tight: bool) -> DefaultSettings<f64> {
     }
 }
 
+/// Tolerances of the structured backend, the same as [`qp_settings`] gives Clarabel (one step of
+/// iterative refinement on the normal equations where Clarabel refines its KKT solves).
+fn structured_tolerances(tight: bool) -> Tolerances {
+    let (gap, feas) = if tight { (1e-7, 1e-7) } else { (1e-4, 1e-5) };
+    Tolerances {
+        gap_abs: gap,
+        gap_rel: gap,
+        feas,
+        max_iter: 100,
+        refine: tight,
+    }
+}
+
 /// The discrete minimum-jerk rest-to-rest shape on `N` intervals of `σ = 1/N`: the jerk sequence
 /// of least norm taking `(p, p', p'')` from `(0, 0, 0)` to `(1, 0, 0)` under exact integration.
 /// Returns `[p, p', p'', p''']` (knots, knots, knots, intervals).
@@ -1439,6 +1564,99 @@ pub(crate) fn validate_problem<D: RobotDynamics + ?Sized>(
 #[cfg(test)]
 mod tests {
     use super::*;
+    use crate::PlanarTwoLink;
+
+    /// Every QP of a real SQP run, solved by both backends at 1e-10: same primal solution and
+    /// same multipliers (equality multipliers recovered by the knot recursion included).
+    #[test]
+    fn structured_qp_matches_clarabel_on_every_sqp_subproblem() {
+        for (q_start, q_goal, payload, big_n) in [
+            ([0.2, -0.5], [1.4, 0.9], 0.0, 32),
+            ([-1.0, 1.2], [0.5, -0.3], 2.0, 12),
+            ([0.0, 0.0], [0.05, -0.02], 1.0, 5),
+            ([0.3, 0.1], [-0.4, 0.6], 0.5, 4),
+        ] {
+            let mut arm = PlanarTwoLink {
+                payload,
+                ..Default::default()
+            };
+            let settings = Settings {
+                intervals: big_n,
+                ..Settings::default()
+            };
+            let mut ws = Workspace::new(2, &settings);
+            ws.cross_check = Some(Vec::new());
+            let sol = ws.solve(&mut arm, &q_start, &q_goal, &settings).unwrap();
+            assert_eq!(sol.status, crate::Status::Solved, "{}", sol.message);
+            let diffs = ws.cross_check.take().unwrap();
+            let mut worst = [0.0f64; 4];
+            for d in &diffs {
+                for k in 0..4 {
+                    worst[k] = worst[k].max(d[k]);
+                }
+            }
+            eprintln!(
+                "N {big_n}: {} QPs, worst differences {worst:?}",
+                diffs.len()
+            );
+            assert!(diffs.len() >= 3, "{} QPs", diffs.len());
+            // The QPs are nearly flat along joints without active limits (proximal weight down
+            // to 1e-6), so the primal points agree less tightly than objective, time variable
+            // and multipliers.
+            for (i, d) in diffs.iter().enumerate() {
+                assert!(
+                    d[0] < 1e-4 && d[1] < 1e-5 && d[2] < 1e-9 && d[3] < 1e-6,
+                    "N {big_n}, QP {i}: differences (primal, multipliers, objective, u) {d:?}"
+                );
+            }
+        }
+    }
+
+    /// The null-space basis and the particular solution satisfy the QP's equality rows.
+    #[test]
+    fn reduced_parametrisation_satisfies_the_equalities() {
+        let mut arm = PlanarTwoLink::default();
+        let settings = Settings {
+            intervals: 9,
+            ..Settings::default()
+        };
+        let mut ws = Workspace::new(2, &settings);
+        ws.cross_check = Some(Vec::new());
+        let sol = ws
+            .solve(&mut arm, &[0.1, 0.2], &[0.9, -0.4], &settings)
+            .unwrap();
+        assert_eq!(sol.status, crate::Status::Solved);
+        let a = ws.a.csc.as_ref().unwrap();
+        let xp = ws.reduced.particular();
+        let mut ax = vec![0.0; ws.m];
+        for c in 0..a.n {
+            for e in a.colptr[c]..a.colptr[c + 1] {
+                ax[a.rowval[e]] += a.nzval[e] * xp[c];
+            }
+        }
+        for r in 0..ws.m_eq {
+            assert!(
+                (ax[r] - ws.b[r]).abs() < 1e-12,
+                "row {r}: {} vs {}",
+                ax[r],
+                ws.b[r]
+            );
+        }
+        // Each basis column (unit θ) leaves every equality row unchanged.
+        for t in 0..ws.reduced.nb() {
+            let zc = ws.reduced.basis_column(t);
+            let mut az = vec![0.0; ws.m];
+            for c in 0..a.n {
+                for e in a.colptr[c]..a.colptr[c + 1] {
+                    az[a.rowval[e]] += a.nzval[e] * zc[c];
+                }
+            }
+            assert!(
+                az[..ws.m_eq].iter().all(|v| v.abs() < 1e-13),
+                "column {t} violates an equality"
+            );
+        }
+    }
 
     #[test]
     fn min_jerk_shape_is_rest_to_rest_and_monotone() {

@@ -2,7 +2,7 @@
 #[path = "../benches/box_queries.rs"]
 mod box_queries;
 
-use tomp_optimal::{RobotDynamics, Settings, Status, Workspace};
+use tomp_optimal::{QpSolver, RobotDynamics, Settings, Status, Workspace};
 
 #[test]
 fn adapter_jacobians_are_column_major_and_match_finite_differences() {
@@ -62,6 +62,43 @@ fn irb1100_payload_monotonicity_and_sampled_limits() {
         assert!(
             peak > 0.95,
             "{m} kg: a time-optimal motion saturates some joint, peak {peak}"
+        );
+    }
+}
+
+#[test]
+fn structured_and_clarabel_backends_give_the_same_durations() {
+    let mut r = box_queries::irb1100();
+    let queries = box_queries::box_queries(&r.model, 3, 11);
+    let structured = Settings::default();
+    assert_eq!(structured.qp_solver, QpSolver::Structured);
+    let clarabel = Settings {
+        qp_solver: QpSolver::Clarabel,
+        ..Settings::default()
+    };
+    let mut ws = Workspace::new(6, &structured);
+    for (i, q) in queries.iter().enumerate() {
+        r.set_payload(q.payload_mass, q.payload_com).unwrap();
+        let a = ws
+            .solve(&mut r, &q.q_start, &q.q_goal, &structured)
+            .unwrap();
+        let b = ws.solve(&mut r, &q.q_start, &q.q_goal, &clarabel).unwrap();
+        assert_eq!(a.status, Status::Solved, "query {i}: {}", a.message);
+        assert_eq!(b.status, Status::Solved, "query {i}: {}", b.message);
+        let rel = a.trajectory.duration / b.trajectory.duration - 1.0;
+        assert!(
+            rel.abs() < 5e-4,
+            "query {i}: structured {} s vs Clarabel {} s",
+            a.trajectory.duration,
+            b.trajectory.duration
+        );
+        // A workspace's history does not change a solve.
+        let again = ws
+            .solve(&mut r, &q.q_start, &q.q_goal, &structured)
+            .unwrap();
+        assert_eq!(
+            again.trajectory, a.trajectory,
+            "query {i}: not reproducible"
         );
     }
 }
