@@ -37,7 +37,7 @@ pub struct TrainArgs {
     pub keep_variance: bool,
     /// RMS reconstruction error (in weight standard deviations) allowed when the DMP weights
     /// are compressed to their principal components before the GP fit; 0 keeps them all.
-    #[arg(long, default_value_t = 1e-3)]
+    #[arg(long, default_value_t = 3e-3)]
     pub compression_tolerance: f64,
     /// Fit the GP on all DMP weights (no principal-component compression).
     #[arg(long)]

@@ -5,12 +5,18 @@
 //! fixed hyperparameters on a synthetic stand-in dataset of the same shape: quintic rest-to-rest
 //! motions between two joint-space boxes, each slowed to the shortest duration within 97% of the
 //! torque limits (see `record`), 31 x 31 box pairs x 9 payloads = 8649 queries. The prediction
-//! cost depends only on m, d and p; the decode / torque-check / prolong cost on the trajectory
-//! length and on how often the learned duration is too short. The fitted model is cached in the target directory
-//! (`plan-bench-m8500-v2.tomp`) so that later runs skip the fit.
+//! cost depends only on m, d and the number of GP outputs; the decode / torque-check / prolong
+//! cost on the trajectory length and on how often the learned duration is too short.
 //!
-//! Besides criterion's median, a manual loop over 2000 plans on one thread prints the median and
-//! the 99th percentile of `calculation_duration` (the planner's own wall-clock measurement).
+//! Two models are fitted and cached in the target directory (`plan-bench-m8500-v3-*.tomp`, so
+//! later runs skip the fits): the default one, whose 180 weights are compressed to k principal
+//! components (k + 1 GP outputs), and the uncompressed baseline (181 GP outputs). **The stand-in
+//! weights are far more redundant than real time-optimal ones** (a quintic's DMP³ weights are
+//! one fixed shape per joint scaled by the joint's travel), so k here is optimistic; see
+//! `examples/compression.rs` for k on a real dataset.
+//!
+//! Besides criterion's estimates, manual loops over 2000 plans on one thread print the median
+//! and the 99th percentile of the wall time (`calculation_duration`) and of the thread CPU time.
 //!
 //! `CARGO_TARGET_DIR=/work/targets/planner cargo bench -p tomp-planner --bench plan`
 
@@ -21,8 +27,8 @@ use std::hint::black_box;
 use std::path::PathBuf;
 use tomp_planner::dataset::{DATASET_VERSION, Dataset, DatasetMeta, Record, status};
 use tomp_planner::{
-    HyperparameterChoice, PlanInput, PlanSettings, Planner, RobotSpec, TrainSettings, TrainedModel,
-    train,
+    HyperparameterChoice, OutputCompression, PlanInput, PlanSettings, Planner, RobotSpec,
+    TrainSettings, TrainedModel, train,
 };
 
 const IRB: &str = include_str!("../../../fixtures/robots/irb1100_4_058.urdf");
@@ -164,15 +170,16 @@ fn dataset() -> Dataset {
     Dataset { meta, records }
 }
 
-fn model_path() -> PathBuf {
+fn model_path(tag: &str) -> PathBuf {
     let dir = std::env::var_os("CARGO_TARGET_DIR")
         .map(PathBuf::from)
         .unwrap_or_else(std::env::temp_dir);
-    dir.join("plan-bench-m8500-v2.tomp")
+    dir.join(format!("plan-bench-m8500-v3-{tag}.tomp"))
 }
 
-fn model() -> TrainedModel {
-    let path = model_path();
+/// The paper-shaped model with the given weight compression, fitted once and cached.
+fn model(tag: &str, compression: OutputCompression) -> TrainedModel {
+    let path = model_path(tag);
     if let Ok((_, m)) = TrainedModel::load(&path)
         && m.gp.num_inducing() == M
     {
@@ -185,6 +192,7 @@ fn model() -> TrainedModel {
             13, 3.0, 1.0, 1e-5,
         )),
         keep_variance: false,
+        compression,
         ..TrainSettings::default()
     };
     let t = std::time::Instant::now();
@@ -196,14 +204,27 @@ fn model() -> TrainedModel {
     )
     .expect("train");
     eprintln!(
-        "trained n = {}, m = {} in {:.1} s (encode {:.1} s, fit {:.1} s); saving {}",
+        "trained {tag}: n = {}, m = {} in {:.1} s (encode {:.1} s, compression {:.2} s, fit {:.1} s); saving {}",
         rep.n,
         rep.m,
         t.elapsed().as_secs_f64(),
         rep.encode_seconds,
+        rep.compression_seconds,
         rep.fit_seconds,
         path.display()
     );
+    if let Some(c) = &rep.compression {
+        println!(
+            "COMPRESSION {tag}: k = {} of {} components (tolerance {:e}), explained variance {:.12}, training reconstruction RMS {:.3e} std, max {:.3e} std, max weight error {:.3e}",
+            c.components,
+            c.outputs,
+            c.tolerance,
+            c.explained_variance,
+            c.rms_error,
+            c.max_error,
+            c.max_weight_error
+        );
+    }
     m.save(&path).expect("save");
     m
 }
@@ -291,25 +312,74 @@ fn manual_loop(name: &str, planner: &Planner, qs: &[PlanInput]) {
     }
 }
 
-/// Relative error of the GP's predicted duration against the stand-in ground truth.
-fn duration_accuracy(planner: &Planner, qs: &[PlanInput]) {
+fn query_x(q: &PlanInput) -> Vec<f64> {
+    q.q_start
+        .iter()
+        .chain(&q.q_goal)
+        .copied()
+        .chain([q.payload])
+        .collect()
+}
+
+/// Prediction accuracy against the stand-in ground truth on 300 fresh test queries: the
+/// duration's relative error, and the weights' error in units of each weight's spread (standard
+/// deviation of the true weights over the test queries), for the uncompressed model (the GP's
+/// own error), the compressed one, and between the two (the error the compression adds).
+fn accuracy(full: &TrainedModel, pca: &TrainedModel, qs: &[PlanInput]) {
     let mut gt = GroundTruth::new();
-    let gp = &planner.model().gp;
-    let mut gs = gp.scratch();
-    let mut y = vec![0.0; gp.n_outputs()];
+    let dmp = tomp_dmp3::Dmp::new(full.dmp).unwrap();
+    let nw = full.n_weights();
+    let (mut truth, mut yf, mut yp) = (Vec::new(), Vec::new(), Vec::new());
     let mut rel = Vec::new();
     for (i, q) in qs.iter().enumerate().take(300) {
-        let truth = record(i, &q.q_start, &q.q_goal, q.payload, &mut gt).duration;
-        let x: Vec<f64> = q
-            .q_start
-            .iter()
-            .chain(&q.q_goal)
-            .copied()
-            .chain([q.payload])
-            .collect();
-        gp.predict_mean_into(&x, &mut gs, &mut y).unwrap();
-        rel.push((y[180] - truth) / truth);
+        let r = record(i, &q.q_start, &q.q_goal, q.payload, &mut gt);
+        let k = r.q.len() / 6;
+        let mut times: Vec<f64> = (0..k).map(|i| i as f64 * DT).collect();
+        *times.last_mut().unwrap() = r.duration;
+        let demo = tomp_dmp3::Demo {
+            n_joints: 6,
+            times,
+            q: r.q.clone(),
+            qd: Some(r.qd.clone()),
+            qdd: Some(r.qdd.clone()),
+            jerk: None,
+        };
+        let mut prim = dmp.encode(&demo).unwrap();
+        prim.y_init.copy_from_slice(&q.q_start);
+        prim.goal.copy_from_slice(&q.q_goal);
+        truth.extend_from_slice(&prim.weights.data);
+        let x = query_x(q);
+        let a = full.predict_mean(&x).unwrap();
+        let b = pca.predict_mean(&x).unwrap();
+        rel.push((b[nw] - r.duration) / r.duration);
+        yf.extend_from_slice(&a[..nw]);
+        yp.extend_from_slice(&b[..nw]);
     }
+    let n = truth.len() / nw;
+    let mut sd = vec![0.0; nw];
+    for j in 0..nw {
+        let mean = (0..n).map(|i| truth[i * nw + j]).sum::<f64>() / n as f64;
+        let v = (0..n)
+            .map(|i| (truth[i * nw + j] - mean).powi(2))
+            .sum::<f64>()
+            / n as f64;
+        sd[j] = v.sqrt().max(1e-300);
+    }
+    let err = |a: &[f64], b: &[f64]| {
+        let (mut ss, mut mx) = (0.0f64, 0.0f64);
+        for (i, (x, y)) in a.iter().zip(b).enumerate() {
+            let e = (x - y).abs() / sd[i % nw];
+            ss += e * e;
+            mx = mx.max(e);
+        }
+        ((ss / a.len() as f64).sqrt(), mx)
+    };
+    let (gr, gm) = err(&yf, &truth);
+    let (pr, pm) = err(&yp, &truth);
+    let (cr, cm) = err(&yp, &yf);
+    println!(
+        "WEIGHTS vs stand-in truth (300 test queries, units of each weight's test std): uncompressed GP RMS {gr:.3e} max {gm:.3e}; compressed RMS {pr:.3e} max {pm:.3e}; compressed vs uncompressed RMS {cr:.3e} max {cm:.3e}"
+    );
     let mut abs: Vec<f64> = rel.iter().map(|r| r.abs()).collect();
     let (med, p95, max) = (
         percentile(&mut abs, 0.5),
@@ -318,16 +388,58 @@ fn duration_accuracy(planner: &Planner, qs: &[PlanInput]) {
     );
     let short = rel.iter().filter(|r| **r < 0.0).count();
     println!(
-        "DURATION predicted vs stand-in truth (300 test queries): |rel err| median {med:.4}, p95 {p95:.4}, max {max:.4}; {short} predicted too short"
+        "DURATION (compressed model) vs stand-in truth (300 test queries): |rel err| median {med:.4}, p95 {p95:.4}, max {max:.4}; {short} predicted too short"
     );
 }
 
+/// GP mean alone (the model's own layout), thread CPU time over the queries.
+fn gp_alone(name: &str, model: &TrainedModel, qs: &[PlanInput]) {
+    let gp = &model.gp;
+    let mut gs = gp.scratch();
+    let mut y = vec![0.0; gp.n_outputs()];
+    let mut cpu = Vec::with_capacity(qs.len());
+    for q in qs {
+        let x = query_x(q);
+        let c0 = thread_cpu_time();
+        gp.predict_mean_into(&x, &mut gs, &mut y).unwrap();
+        cpu.push((thread_cpu_time() - c0) * 1e6);
+        black_box(y[y.len() - 1]);
+    }
+    let med = percentile(&mut cpu, 0.5);
+    let p99 = percentile(&mut cpu, 0.99);
+    println!(
+        "MANUAL GP mean alone, {name} ({} outputs): thread CPU median {med:.1} us, p99 {p99:.1} us",
+        gp.n_outputs()
+    );
+}
+
+/// The k that the default tolerance gives on real time-optimal data (14,336 IRB1100 records of
+/// the `fixed` scenario, `examples/compression.rs`): the latency at a realistic k.
+const K_REAL: usize = 82;
+
 fn bench(c: &mut Criterion) {
-    let model = model();
-    let planner = Planner::from_trained(model).expect("planner");
+    let full_model = model("none", OutputCompression::None);
+    let pca_model = model("pca-default-3e-3", OutputCompression::default());
+    let real_model = model(
+        &format!("pca-k{K_REAL}"),
+        OutputCompression::Pca {
+            tolerance: 0.0,
+            max_components: Some(K_REAL),
+        },
+    );
     let qs = queries(2000);
-    duration_accuracy(&planner, &qs);
-    manual_loop("plan (5% margin)", &planner, &qs);
+    accuracy(&full_model, &pca_model, &qs);
+    let planner = Planner::from_trained(pca_model).expect("planner");
+    let full = Planner::from_trained(full_model).expect("planner");
+    let real = Planner::from_trained(real_model).expect("planner");
+    let k = planner
+        .model()
+        .output_basis
+        .as_ref()
+        .map_or(0, |b| b.components);
+    manual_loop(&format!("plan (5% margin, PCA k = {k})"), &planner, &qs);
+    manual_loop(&format!("plan (5% margin, PCA k = {K_REAL})"), &real, &qs);
+    manual_loop("plan (5% margin, uncompressed)", &full, &qs);
     let strict = planner
         .clone()
         .with_settings(PlanSettings {
@@ -336,84 +448,92 @@ fn bench(c: &mut Criterion) {
             ..PlanSettings::default()
         })
         .unwrap();
-    manual_loop("plan (0% margin)", &strict, &qs);
+    manual_loop(&format!("plan (0% margin, PCA k = {k})"), &strict, &qs);
+    gp_alone(&format!("PCA k = {k}"), planner.model(), &qs);
+    gp_alone(&format!("PCA k = {K_REAL}"), real.model(), &qs);
+    gp_alone("uncompressed", full.model(), &qs);
 
-    {
-        // GP mean alone, same queries, thread CPU time.
-        let gp = &planner.model().gp;
-        let mut gs = gp.scratch();
-        let mut y = vec![0.0; gp.n_outputs()];
-        let mut cpu = Vec::with_capacity(qs.len());
-        for q in &qs {
-            let x: Vec<f64> = q
-                .q_start
-                .iter()
-                .chain(&q.q_goal)
-                .copied()
-                .chain([q.payload])
-                .collect();
-            let c0 = thread_cpu_time();
-            gp.predict_mean_into(&x, &mut gs, &mut y).unwrap();
-            cpu.push((thread_cpu_time() - c0) * 1e6);
-            black_box(y[180]);
-        }
-        let med = percentile(&mut cpu, 0.5);
-        let p99 = percentile(&mut cpu, 0.99);
-        println!("MANUAL GP mean alone: thread CPU median {med:.1} us, p99 {p99:.1} us");
-    }
     let mut g = c.benchmark_group("plan");
     g.sample_size(50);
     let mut s = planner.scratch();
     let mut o = planner.output();
     let mut i = 0usize;
-    g.bench_function("plan_into end-to-end (5% margin)", |b| {
-        b.iter(|| {
-            i = (i + 1) % qs.len();
-            black_box(planner.plan_into(&qs[i], &mut s, &mut o).is_ok())
-        })
-    });
-    let mut s2 = strict.scratch();
-    let mut o2 = strict.output();
-    g.bench_function("plan_into end-to-end (0% margin, more prolonging)", |b| {
-        b.iter(|| {
-            i = (i + 1) % qs.len();
-            black_box(strict.plan_into(&qs[i], &mut s2, &mut o2).is_ok())
-        })
-    });
-    // Baselines: the pieces alone.
-    let gp = &planner.model().gp;
-    let mut gs = gp.scratch();
-    let mut y = vec![0.0; gp.n_outputs()];
-    let xs: Vec<Vec<f64>> = qs
-        .iter()
-        .map(|q| {
-            q.q_start
-                .iter()
-                .chain(&q.q_goal)
-                .copied()
-                .chain([q.payload])
-                .collect()
-        })
-        .collect();
     g.bench_function(
-        "baseline: GP mean prediction alone (m = 8500, 13 -> 181)",
+        format!("plan_into end-to-end (5% margin, PCA k = {k})"),
         |b| {
             b.iter(|| {
-                i = (i + 1) % xs.len();
-                gp.predict_mean_into(&xs[i], &mut gs, &mut y).unwrap();
-                black_box(y[180])
+                i = (i + 1) % qs.len();
+                black_box(planner.plan_into(&qs[i], &mut s, &mut o).is_ok())
             })
         },
     );
-    let nov = &planner.model().novelty;
-    let mut u = vec![0.0; 13];
-    let mut dist = vec![0.0; nov.m];
-    g.bench_function("baseline: novelty proxy alone", |b| {
-        b.iter(|| {
-            i = (i + 1) % xs.len();
-            black_box(nov.novelty(&xs[i], &mut u, &mut dist))
-        })
-    });
+    let mut sr = real.scratch();
+    let mut or = real.output();
+    g.bench_function(
+        format!("plan_into end-to-end (5% margin, PCA k = {K_REAL})"),
+        |b| {
+            b.iter(|| {
+                i = (i + 1) % qs.len();
+                black_box(real.plan_into(&qs[i], &mut sr, &mut or).is_ok())
+            })
+        },
+    );
+    let mut sf = full.scratch();
+    let mut of = full.output();
+    g.bench_function(
+        "baseline: plan_into end-to-end (5% margin, uncompressed)",
+        |b| {
+            b.iter(|| {
+                i = (i + 1) % qs.len();
+                black_box(full.plan_into(&qs[i], &mut sf, &mut of).is_ok())
+            })
+        },
+    );
+    let mut s2 = strict.scratch();
+    let mut o2 = strict.output();
+    g.bench_function(
+        format!("plan_into end-to-end (0% margin, more prolonging, PCA k = {k})"),
+        |b| {
+            b.iter(|| {
+                i = (i + 1) % qs.len();
+                black_box(strict.plan_into(&qs[i], &mut s2, &mut o2).is_ok())
+            })
+        },
+    );
+    // Baselines: the pieces alone.
+    let xs: Vec<Vec<f64>> = qs.iter().map(query_x).collect();
+    for (name, m) in [
+        (format!("PCA k = {k}"), planner.model()),
+        (format!("PCA k = {K_REAL}"), real.model()),
+        ("uncompressed".to_string(), full.model()),
+    ] {
+        let gp = &m.gp;
+        let mut gs = gp.scratch();
+        let mut y = vec![0.0; gp.n_outputs()];
+        g.bench_function(
+            format!(
+                "baseline: GP mean prediction alone (m = 8500, 13 -> {}, {name})",
+                gp.n_outputs()
+            ),
+            |b| {
+                b.iter(|| {
+                    i = (i + 1) % xs.len();
+                    gp.predict_mean_into(&xs[i], &mut gs, &mut y).unwrap();
+                    black_box(y[y.len() - 1])
+                })
+            },
+        );
+    }
+    {
+        let gp = &planner.model().gp;
+        let mut gs = gp.scratch();
+        let mut y = vec![0.0; gp.n_outputs()];
+        gp.predict_mean_into(&xs[0], &mut gs, &mut y).unwrap();
+        g.bench_function(
+            "baseline: novelty from the GP's kernel vector (max of m)",
+            |b| b.iter(|| black_box(1.0 - black_box(&gs).max_kernel_value())),
+        );
+    }
     // A representative plan's primitive for decode / RNEA alone.
     let out = planner.plan(&qs[0]).unwrap();
     let prim = out.primitive.clone();

@@ -4,7 +4,7 @@
 //! motions of one robot, queries \(x = (q_i, q_f, \mu)\in\mathbb R^{2n+1}\)) into a
 //! [`TrainedModel`]: every solved trajectory is DMP³-encoded (tomp-dmp3) into
 //! \(y = (w, T_f) \in \mathbb R^{nM+1}\) (181 outputs for 6 joints and M = 30), and a sparse GP
-//! (tomp-sgpr) learns \(x \mapsto y\). The model is saved in one file ([`file`]: magic, format
+//! (tomp-sgpr) learns \(x \mapsto y\). The model is saved in one file ([`file`](mod@file): magic, format
 //! version, header with robot name, URDF SHA-256, scenario; SHA-256 over everything).
 //!
 //! Online, [`Planner::plan`] / [`Planner::plan_into`] answer a query in well under a millisecond:
@@ -12,6 +12,16 @@
 //! 1. **Predict** with the GP posterior mean (paper eq. 4, \(m\) inducing points):
 //!    \(\bar y(x) = k_m(x)^\top (s_n^2 K_{mm} + K_{mn} K_{nm})^{-1} K_{mn} Y\), with the RBF kernel
 //!    \(k(x, x') = s_f^2 \exp(-(x-x')^\top W (x-x'))\).
+//!    **Output compression** (default, [`OutputCompression::Pca`]): the weights of smooth
+//!    rest-to-rest motions are strongly correlated, so the GP learns only the top-\(k\)
+//!    principal-component scores \(s = V_k^\top z\) of the standardised weights
+//!    \(z_j = (w_j - \bar w_j)/\sigma_j\) (plus \(T_f\), uncompressed), with the same kernel, and
+//!    \(w = \bar w + \sigma \odot V_k \bar s(x)\) maps back ([`OutputBasis`]). Because the mean is
+//!    linear in the training outputs, this is exactly the projection
+//!    \(\bar w + \sigma\odot V_k V_k^\top \bar z(x)\) of the uncompressed prediction; \(k\) is the
+//!    smallest whose RMS reconstruction error of the training weights is at most
+//!    the tolerance (default \(3\cdot 10^{-3}\) weight standard deviations), and the GP's per-query cost
+//!    falls from \(m(nM+1)\) to \(m(k+1)\) weight reads.
 //! 2. **Primitive**: \(T = \bar y_{nM}\), weights \(w = \bar y_{0..nM}\), start and goal exactly the
 //!    query's \(q_i, q_f\).
 //! 3. **Terminal correction** (dmp3's `correct_end_state`): the decoded end state is affine in
@@ -39,17 +49,21 @@
 //! [`PlanSettings::out_of_range_is_error`]). **Novelty** is
 //! \(\nu(x) = 1 - \max_a k(x, z_a)/s_f^2 \in [0, 1]\) over the inducing points \(z_a\) (0 on an
 //! inducing point, \(\to 1\) far from all; the SoR variance is bounded by \(s_f^2\) times a
-//! function of it); above [`PlanSettings::novelty_threshold`] it is a warning (or an error). The
+//! function of it), read from the kernel vector the GP mean has just computed
+//! (`tomp_sgpr::PredictScratch::max_kernel_value`, no second pass); above [`PlanSettings::novelty_threshold`] it is a warning (or an error). The
 //! full predictive variance is available with [`NoveltyMode::Variance`] when the model kept it.
 //!
 //! **Threads and allocation.** A [`Planner`] is immutable and `Sync`; each thread owns a
 //! [`PlanScratch`] ([`Planner::scratch`]) and a [`PlanOutput`] ([`Planner::output`]), both sized
 //! for the longest expected trajectory, after which `plan_into` reuses their buffers.
 //!
-//! ## Performance (IRB1100, m = 8500, 13 -> 181, one thread; `cargo bench -p tomp-planner --bench plan`)
-//! Median 0.62 ms CPU per plan (p99 1.5 ms CPU; wall p99 on the loaded shared machine 8.9 ms), of
-//! which the GP mean is 0.53 ms; decode 43 µs, RNEA at all 96 samples 48 µs, novelty proxy 48 µs,
-//! terminal correction 1.4 µs. See `notes/bench-planner.md`.
+//! ## Performance (IRB1100, m = 8500, 13 inputs, one thread; `cargo bench -p tomp-planner --bench plan`)
+//! Thread CPU time per plan, median / p99: 334 / 650 µs with k = 82 weight components (what the
+//! default tolerance keeps on real time-optimal data), against 670 µs / 1.43 ms uncompressed
+//! (181 GP outputs) in the same run; 145 / 353 µs on the bench's stand-in data, whose weights
+//! compress unusually well (k = 11). GP mean alone 265 µs (k = 82) vs 524 µs (uncompressed);
+//! novelty 5 µs (max of the kernel vector); decode 56 µs, RNEA at all 96 samples 60 µs.
+//! See `notes/bench-planner-2.md`.
 //!
 //! ## Example
 //! ```
@@ -117,9 +131,12 @@ mod train;
 
 pub use error::PlanError;
 pub use file::ModelHeader;
-pub use model::{NoveltyIndex, RobotSpec, TrainedModel};
+pub use model::{OutputBasis, RobotSpec, TrainedModel};
 pub use planner::{
     NoveltyMode, PlanInput, PlanOutput, PlanScratch, PlanSettings, Planner, State, Trajectory,
     Warnings,
 };
-pub use train::{HyperparameterChoice, Spread, TrainReport, TrainSettings, train};
+pub use train::{
+    CompressionReport, HyperparameterChoice, OutputCompression, Spread, TrainReport, TrainSettings,
+    train,
+};

@@ -53,39 +53,48 @@ impl RobotSpec {
     }
 }
 
-/// Cheap novelty index: the inducing inputs in the GP's scaled coordinates
-/// \(u_k = (x_k - \bar x_k)/(\sigma_k l_k)\), dimension-major, so that
-/// \(\max_a k(x, z_a)/s_f^2 = \exp(-\min_a \|u - z_a\|^2)\).
+/// Linear compression of the DMP³ weight outputs by principal components (see
+/// [`crate::OutputCompression`]): with the per-column standardisation
+/// \(z_j = (w_j - \bar w_j)/\sigma_j\) of the training weights and the top-\(k\) eigenvectors
+/// \(V_k\) of their covariance, the GP learns the scores \(s = V_k^\top z\) and
+/// \(w_j = \bar w_j + \sigma_j (V_k s)_j\) maps back. The GP mean is linear in its training
+/// outputs, so this equals the projection \(\bar w + \sigma \odot V_k V_k^\top z\) of the
+/// uncompressed prediction (exactly, up to rounding, with one shared kernel).
 #[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
-pub struct NoveltyIndex {
-    /// Input means \(\bar x_k\), length d.
+pub struct OutputBasis {
+    /// Number of weight outputs p (dof M).
+    pub outputs: usize,
+    /// Number of components k (1 <= k <= p).
+    pub components: usize,
+    /// Training-set means of the weights \(\bar w\), length p (weight units, see dmp3).
     pub mean: Vec<f64>,
-    /// Multipliers \(1/(\sigma_k l_k)\), length d.
-    pub mult: Vec<f64>,
-    /// Scaled inducing inputs, dimension-major (`points[k * m + a]`), length d m.
-    pub points: Vec<f64>,
-    /// Number of points m.
-    pub m: usize,
+    /// Component rows already multiplied by the weights' standard deviations,
+    /// `rows[c * p + j]` = \(\sigma_j V_{jc}\), k x p (weight units per unit score).
+    pub rows: Vec<f64>,
+    /// Variance of each kept score (eigenvalues of the standardised covariance, descending),
+    /// length k (dimensionless).
+    pub variances: Vec<f64>,
 }
 
-impl NoveltyIndex {
-    /// `1 - max_a exp(-|u - z_a|^2)` in [0, 1]: 0 on an inducing point, towards 1 far from all.
-    /// `u` is a caller-owned buffer of length d, `dist` one of length m (no allocation).
-    pub fn novelty(&self, x: &[f64], u: &mut [f64], dist: &mut [f64]) -> f64 {
-        let m = self.m;
-        for k in 0..u.len() {
-            u[k] = (x[k] - self.mean[k]) * self.mult[k];
-        }
-        dist.fill(0.0);
-        for (k, &uk) in u.iter().enumerate() {
-            let z = &self.points[k * m..(k + 1) * m];
-            for (r, &zk) in dist.iter_mut().zip(z) {
-                let t = zk - uk;
-                *r += t * t;
+impl OutputBasis {
+    /// Weights from scores: `w = mean + rows^T s` (`s` length k, `w` length p). No allocation.
+    pub fn expand_into(&self, s: &[f64], w: &mut [f64]) {
+        let p = self.outputs;
+        w.copy_from_slice(&self.mean);
+        for (row, &sc) in self.rows.chunks_exact(p).zip(s) {
+            for (o, r) in w.iter_mut().zip(row) {
+                *o += sc * r;
             }
         }
-        let dmin = dist.iter().fold(f64::INFINITY, |a, &b| a.min(b));
-        1.0 - (-dmin).exp()
+    }
+
+    fn consistent(&self) -> bool {
+        let (p, k) = (self.outputs, self.components);
+        k >= 1
+            && k <= p
+            && self.mean.len() == p
+            && self.rows.len() == k * p
+            && self.variances.len() == k
     }
 }
 
@@ -103,8 +112,13 @@ pub struct TrainedModel {
     pub dof: usize,
     /// DMP³ settings the weights were encoded with.
     pub dmp: tomp_dmp3::Settings,
-    /// The sparse GP x = (q_start, q_goal, mass) (2 dof + 1) -> y = (weights, T_f) (dof M + 1).
+    /// The sparse GP x = (q_start, q_goal, mass) (2 dof + 1) -> (weights, T_f) (dof M + 1
+    /// outputs), or -> (k principal-component scores of the weights, T_f) (k + 1 outputs) when
+    /// [`TrainedModel::output_basis`] is set. Use [`TrainedModel::predict_mean_into`] for the
+    /// weights and duration in either case.
     pub gp: tomp_sgpr::SparseGp,
+    /// The weight compression (`None`: the GP predicts the dof M weights directly).
+    pub output_basis: Option<OutputBasis>,
     /// Smallest value of each input over the training set (length 2 dof + 1; rad, rad, kg).
     pub input_min: Vec<f64>,
     /// Largest value of each input over the training set.
@@ -119,11 +133,58 @@ pub struct TrainedModel {
     pub dt: f64,
     /// Number of training queries (solved records).
     pub training_queries: usize,
-    /// Novelty index over the inducing points.
-    pub novelty: NoveltyIndex,
 }
 
 impl TrainedModel {
+    /// Number of weight outputs dof M (the primitive's weights).
+    pub fn n_weights(&self) -> usize {
+        self.dof * self.dmp.n_basis
+    }
+
+    /// GP mean at `x` = (q_start, q_goal, mass) (length 2 dof + 1) expanded to
+    /// `y` = (weights, T_f) (length dof M + 1), whatever the compression. `gp_out` is the GP's
+    /// own output buffer (length `gp.n_outputs()`; equal to `y` in content when uncompressed).
+    /// No allocation.
+    pub fn predict_mean_into(
+        &self,
+        x: &[f64],
+        scratch: &mut tomp_sgpr::PredictScratch,
+        gp_out: &mut [f64],
+        y: &mut [f64],
+    ) -> Result<(), PlanError> {
+        let nw = self.n_weights();
+        if y.len() != nw + 1 {
+            return Err(PlanError::WrongLength {
+                what: "prediction output",
+                expected: nw + 1,
+                got: y.len(),
+            });
+        }
+        self.gp.predict_mean_into(x, scratch, gp_out)?;
+        self.expand_into(gp_out, y);
+        Ok(())
+    }
+
+    /// Allocating convenience over [`TrainedModel::predict_mean_into`].
+    pub fn predict_mean(&self, x: &[f64]) -> Result<Vec<f64>, PlanError> {
+        let mut s = self.gp.scratch();
+        let mut z = vec![0.0; self.gp.n_outputs()];
+        let mut y = vec![0.0; self.n_weights() + 1];
+        self.predict_mean_into(x, &mut s, &mut z, &mut y)?;
+        Ok(y)
+    }
+
+    /// GP outputs -> (weights, T_f): the duration is the GP's last output in both layouts.
+    pub(crate) fn expand_into(&self, gp_out: &[f64], y: &mut [f64]) {
+        let nw = self.n_weights();
+        let last = gp_out[gp_out.len() - 1];
+        match &self.output_basis {
+            Some(b) => b.expand_into(&gp_out[..b.components], &mut y[..nw]),
+            None => y[..nw].copy_from_slice(&gp_out[..nw]),
+        }
+        y[nw] = last;
+    }
+
     /// The file header describing this model.
     pub fn header(&self) -> ModelHeader {
         ModelHeader {
@@ -174,11 +235,16 @@ impl TrainedModel {
         let consistent = h.dof == d
             && h.robot_name == self.robot_name
             && self.gp.n_inputs() == 2 * d + 1
-            && self.gp.n_outputs() == d * self.dmp.n_basis + 1
+            && match &self.output_basis {
+                None => self.gp.n_outputs() == d * self.dmp.n_basis + 1,
+                Some(b) => {
+                    b.consistent()
+                        && b.outputs == d * self.dmp.n_basis
+                        && self.gp.n_outputs() == b.components + 1
+                }
+            }
             && self.input_min.len() == 2 * d + 1
-            && self.input_max.len() == 2 * d + 1
-            && self.novelty.mean.len() == 2 * d + 1
-            && self.novelty.points.len() == (2 * d + 1) * self.novelty.m;
+            && self.input_max.len() == 2 * d + 1;
         if !consistent {
             return Err(PlanError::Training(format!(
                 "model body inconsistent with its header or itself (dof {} vs {}, GP {} -> {})",

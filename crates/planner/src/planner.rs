@@ -16,8 +16,8 @@ use tomp_sgpr::PredictScratch;
 pub enum NoveltyMode {
     /// Not measured ([`PlanOutput::novelty`] is NaN).
     Off,
-    /// \(1 - \max_a k(x, z_a)/s_f^2\) over the inducing points \(z_a\) (one pass over the m
-    /// points, about a tenth of the mean prediction). Default.
+    /// \(1 - \max_a k(x, z_a)/s_f^2\) over the inducing points \(z_a\), read from the kernel
+    /// vector the GP mean computes anyway (one max over m values). Default.
     KernelProxy,
     /// The kernel proxy plus the GP's predictive variance of the duration
     /// ([`PlanOutput::duration_std`]); needs a model trained with
@@ -313,10 +313,9 @@ impl PlanOutput {
 pub struct PlanScratch {
     gp: PredictScratch,
     x: Vec<f64>,
+    /// GP outputs (weights or scores, then T_f).
     y: Vec<f64>,
     var: Vec<f64>,
-    nov_u: Vec<f64>,
-    nov_d: Vec<f64>,
     /// Robot with its friction model, payload set per plan.
     full: Model,
     /// Same without friction (for the time-scaling split).
@@ -466,8 +465,6 @@ impl Planner {
             x: vec![0.0; din],
             y: vec![0.0; dout],
             var: vec![0.0; dout],
-            nov_u: vec![0.0; din],
-            nov_d: vec![0.0; self.model.novelty.m],
             data: Data::new(&self.robot),
             full: self.robot.clone(),
             rigid,
@@ -683,7 +680,7 @@ impl Planner {
         out.novelty = if st.novelty == NoveltyMode::Off {
             f64::NAN
         } else {
-            self.model.novelty.novelty(&s.x, &mut s.nov_u, &mut s.nov_d)
+            1.0 - s.gp.max_kernel_value()
         };
         if out.novelty > st.novelty_threshold {
             if st.novelty_is_error {
@@ -696,8 +693,8 @@ impl Planner {
         }
 
         // Primitive with the query's start and goal.
-        let nw = s.y.len() - 1;
-        let mut duration = s.y[nw];
+        let nw = self.model.n_weights();
+        let mut duration = s.y[s.y.len() - 1];
         out.predicted_duration = duration;
         if !duration.is_finite() {
             return Err(PlanError::BadPrediction { duration });
@@ -717,7 +714,13 @@ impl Planner {
             p.weights.n_joints = d;
             p.weights.n_basis = self.model.dmp.n_basis;
             p.weights.data.clear();
-            p.weights.data.extend_from_slice(&s.y[..nw]);
+            match &self.model.output_basis {
+                Some(b) => {
+                    p.weights.data.resize(nw, 0.0);
+                    b.expand_into(&s.y[..b.components], &mut p.weights.data);
+                }
+                None => p.weights.data.extend_from_slice(&s.y[..nw]),
+            }
         }
         self.dmp.correct_end_state_in_place(&mut out.primitive)?;
 

@@ -3,7 +3,7 @@
 
 use crate::dataset::{Dataset, Record};
 use crate::error::PlanError;
-use crate::model::{NoveltyIndex, RobotSpec, TrainedModel};
+use crate::model::{OutputBasis, RobotSpec, TrainedModel};
 use rayon::prelude::*;
 use serde::{Deserialize, Serialize};
 use std::time::Instant;
@@ -35,6 +35,171 @@ pub enum HyperparameterChoice {
     },
 }
 
+/// How the dof M DMP³ weight outputs are presented to the GP. The duration T_f is always its
+/// own, uncompressed GP output.
+#[derive(Clone, Copy, Debug, PartialEq, Serialize, Deserialize)]
+pub enum OutputCompression {
+    /// The GP learns all dof M weights directly (181 outputs for 6 joints, M = 30).
+    None,
+    /// The GP learns the top-k principal-component scores of the standardised weights
+    /// ([`OutputBasis`]), one shared kernel; k is the smallest number of components whose
+    /// reconstruction of the standardised training weights has an RMS error (over records and
+    /// outputs, in units of each weight's standard deviation) at most `tolerance`
+    /// (`sqrt(sum of the dropped eigenvalues / p) <= tolerance`), capped at `max_components`.
+    /// `tolerance = 0` keeps every component (then the prediction equals the uncompressed one
+    /// up to rounding). The per-query cost of the GP mean scales with k + 1 instead of dof M + 1.
+    Pca {
+        /// RMS reconstruction error allowed, in weight standard deviations (>= 0).
+        tolerance: f64,
+        /// Upper bound on k (`None`: no bound; must be > 0 when given).
+        max_components: Option<usize>,
+    },
+}
+
+impl Default for OutputCompression {
+    /// `Pca { tolerance: 3e-3, max_components: None }`. Measured on 14,336 time-optimal IRB1100
+    /// records (`examples/compression.rs`, 4000 random training records, m = 2000): k = 82 of
+    /// 180; on 10,336 held-out records the compressed model deviates from the uncompressed one
+    /// by 1.6e-3 weight spreads RMS, 78x below the GP's own error (0.126 spreads), and the
+    /// duration is unchanged. See `notes/bench-planner-2.md`.
+    fn default() -> Self {
+        OutputCompression::Pca {
+            tolerance: 3e-3,
+            max_components: None,
+        }
+    }
+}
+
+/// What the output compression kept and how well it reconstructs the training weights.
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+pub struct CompressionReport {
+    /// Weight outputs p (dof M).
+    pub outputs: usize,
+    /// Components kept k.
+    pub components: usize,
+    /// The tolerance asked for (RMS, weight standard deviations).
+    pub tolerance: f64,
+    /// Fraction of the standardised weights' total variance the k components explain.
+    pub explained_variance: f64,
+    /// Measured RMS reconstruction error of the standardised training weights (over records and
+    /// outputs; weight standard deviations).
+    pub rms_error: f64,
+    /// Largest reconstruction error of one standardised training weight (weight standard
+    /// deviations).
+    pub max_error: f64,
+    /// Largest reconstruction error of one training weight in weight units (see dmp3).
+    pub max_weight_error: f64,
+}
+
+impl OutputBasis {
+    /// Principal components of the `n x p` row-major training weights `w` (see
+    /// [`OutputCompression::Pca`] for the choice of k): the basis, the `n x k` row-major scores
+    /// and the reconstruction report. Cost `O(n p^2 + p^3)`.
+    pub fn fit(
+        w: &[f64],
+        p: usize,
+        tolerance: f64,
+        max_components: Option<usize>,
+    ) -> Result<(OutputBasis, Vec<f64>, CompressionReport), PlanError> {
+        if p == 0 || w.is_empty() || !w.len().is_multiple_of(p) {
+            return Err(PlanError::WrongLength {
+                what: "weights (multiple of p)",
+                expected: p.max(1) * (w.len() / p.max(1)).max(1),
+                got: w.len(),
+            });
+        }
+        if !(tolerance.is_finite() && tolerance >= 0.0) || max_components == Some(0) {
+            return Err(PlanError::Setting {
+                name: "compression",
+                reason: "tolerance must be finite and >= 0, max_components > 0".into(),
+            });
+        }
+        compress(w, p, tolerance, max_components)
+    }
+}
+
+fn compress(
+    w: &[f64],
+    p: usize,
+    tolerance: f64,
+    max_components: Option<usize>,
+) -> Result<(OutputBasis, Vec<f64>, CompressionReport), PlanError> {
+    use nalgebra::{DMatrix, SymmetricEigen};
+    let n = w.len() / p;
+    let sc = Standardizer::fit(w, p);
+    let z = DMatrix::from_fn(n, p, |i, j| (w[i * p + j] - sc.mean[j]) / sc.scale[j]);
+    let cov = z.tr_mul(&z) / n as f64;
+    let eig = SymmetricEigen::new(cov);
+    let mut order: Vec<usize> = (0..p).collect();
+    order.sort_by(|&a, &b| eig.eigenvalues[b].total_cmp(&eig.eigenvalues[a]));
+    let lam: Vec<f64> = order.iter().map(|&c| eig.eigenvalues[c].max(0.0)).collect();
+    let total: f64 = lam.iter().sum();
+    if !(total.is_finite()) {
+        return Err(PlanError::Training(
+            "weight covariance is not finite (check the encoded weights)".into(),
+        ));
+    }
+    // Smallest k whose dropped variance meets the tolerance.
+    let cap = max_components.unwrap_or(p).min(p);
+    let mut k = p;
+    let mut dropped = 0.0;
+    for kk in (1..=p).rev() {
+        // dropped = sum of lam[kk..]; k = kk is admissible if sqrt(dropped / p) <= tolerance.
+        if (dropped / p as f64).sqrt() <= tolerance {
+            k = kk;
+        } else {
+            break;
+        }
+        dropped += lam[kk - 1];
+    }
+    let k = if tolerance == 0.0 { p } else { k }.min(cap).max(1);
+    let mut v = DMatrix::zeros(p, k);
+    for (c, &col) in order.iter().take(k).enumerate() {
+        v.set_column(c, &eig.eigenvectors.column(col));
+    }
+    let scores = &z * &v; // n x k
+    let recon = &scores * v.transpose(); // n x p
+    let (mut ss, mut max, mut maxw) = (0.0f64, 0.0f64, 0.0f64);
+    for j in 0..p {
+        for i in 0..n {
+            let e = (z[(i, j)] - recon[(i, j)]).abs();
+            ss += e * e;
+            max = max.max(e);
+            maxw = maxw.max(e * sc.scale[j]);
+        }
+    }
+    let mut rows = vec![0.0; k * p];
+    for c in 0..k {
+        for j in 0..p {
+            rows[c * p + j] = v[(j, c)] * sc.scale[j];
+        }
+    }
+    let mut flat = vec![0.0; n * k];
+    for i in 0..n {
+        for c in 0..k {
+            flat[i * k + c] = scores[(i, c)];
+        }
+    }
+    let kept: f64 = lam[..k].iter().sum();
+    let report = CompressionReport {
+        outputs: p,
+        components: k,
+        tolerance,
+        explained_variance: if total > 0.0 { kept / total } else { 1.0 },
+        rms_error: (ss / (n * p) as f64).sqrt(),
+        max_error: max,
+        max_weight_error: maxw,
+    };
+    let basis = OutputBasis {
+        outputs: p,
+        components: k,
+        mean: sc.mean,
+        rows,
+        variances: lam[..k].to_vec(),
+    };
+    Ok((basis, flat, report))
+}
+
 /// Settings of [`train`]. Plain data; check with [`TrainSettings::validate`].
 #[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
 pub struct TrainSettings {
@@ -55,6 +220,9 @@ pub struct TrainSettings {
     pub dt: f64,
     /// Jitter of K_mm relative to s_f^2. Default 1e-6.
     pub jitter: f64,
+    /// Compression of the weight outputs. Default [`OutputCompression::default`] (principal
+    /// components to an RMS reconstruction error of 3e-3 weight standard deviations).
+    pub compression: OutputCompression,
 }
 
 impl Default for TrainSettings {
@@ -73,6 +241,7 @@ impl Default for TrainSettings {
             keep_variance: false,
             dt: 0.004,
             jitter: 1e-6,
+            compression: OutputCompression::default(),
         }
     }
 }
@@ -96,6 +265,18 @@ impl TrainSettings {
         }
         if !(self.jitter.is_finite() && self.jitter > 0.0) {
             return bad("jitter", "must be finite and > 0");
+        }
+        if let OutputCompression::Pca {
+            tolerance,
+            max_components,
+        } = self.compression
+        {
+            if !(tolerance.is_finite() && tolerance >= 0.0) {
+                return bad("compression.tolerance", "must be finite and >= 0");
+            }
+            if max_components == Some(0) {
+                return bad("compression.max_components", "must be > 0 when given");
+            }
         }
         match &self.hyper {
             HyperparameterChoice::Fixed(h) => h.validate()?,
@@ -187,6 +368,11 @@ pub struct TrainReport {
     pub hyper_status: Option<String>,
     /// GP jitter actually used.
     pub jitter_used: f64,
+    /// The weight compression and its reconstruction error on the training weights (`None`
+    /// with [`OutputCompression::None`]).
+    pub compression: Option<CompressionReport>,
+    /// Seconds spent computing the compression (wall; 0 without).
+    pub compression_seconds: f64,
 }
 
 struct Encoded {
@@ -384,10 +570,43 @@ pub fn train(
         0.0
     };
 
+    // Weight compression: the GP learns (scores, T_f) instead of (weights, T_f).
+    let t_c = Instant::now();
+    let (output_basis, compression, gp_ys) = match settings.compression {
+        OutputCompression::None => (None, None, None),
+        OutputCompression::Pca {
+            tolerance,
+            max_components,
+        } => {
+            let nw = dout - 1;
+            let mut w = Vec::with_capacity(n * nw);
+            for e in &encoded {
+                w.extend_from_slice(&e.y[..nw]);
+            }
+            let (basis, scores, rep) = compress(&w, nw, tolerance, max_components)?;
+            let k = basis.components;
+            let mut out = Vec::with_capacity(n * (k + 1));
+            for (i, e) in encoded.iter().enumerate() {
+                out.extend_from_slice(&scores[i * k..(i + 1) * k]);
+                out.push(e.y[nw]);
+            }
+            (Some(basis), Some(rep), Some((out, k + 1)))
+        }
+    };
+    let compression_seconds = if compression.is_some() {
+        t_c.elapsed().as_secs_f64()
+    } else {
+        0.0
+    };
+    let gp_samples = match &gp_ys {
+        Some((y, p)) => Samples::new(&xs, din, y, *p)?,
+        None => samples,
+    };
+
     let m = settings.num_inducing.min(n);
     let t2 = Instant::now();
     let gp = SparseGp::fit(
-        &samples,
+        &gp_samples,
         &hyper,
         &SparseSettings {
             num_inducing: m,
@@ -401,29 +620,13 @@ pub fn train(
     )?;
     let fit_seconds = t2.elapsed().as_secs_f64();
 
-    // Training ranges and the novelty index (same standardisation as the GP's).
+    // Training ranges.
     let mut input_min = vec![f64::INFINITY; din];
     let mut input_max = vec![f64::NEG_INFINITY; din];
     for x in xs.chunks_exact(din) {
         for k in 0..din {
             input_min[k] = input_min[k].min(x[k]);
             input_max[k] = input_max[k].max(x[k]);
-        }
-    }
-    let scaler = Standardizer::fit(&xs, din);
-    let ls = &gp.hyperparameters().kernel.length_scales;
-    let mult: Vec<f64> = scaler
-        .scale
-        .iter()
-        .zip(ls)
-        .map(|(s, l)| 1.0 / (s * l))
-        .collect();
-    let idx = gp.inducing_indices();
-    let mi = idx.len();
-    let mut points = vec![0.0; din * mi];
-    for (a, &i) in idx.iter().enumerate() {
-        for k in 0..din {
-            points[k * mi + a] = (xs[i * din + k] - scaler.mean[k]) * mult[k];
         }
     }
     let durations: Vec<f64> = encoded.iter().map(|e| e.duration).collect();
@@ -450,6 +653,8 @@ pub fn train(
         hyper_objective,
         hyper_status,
         jitter_used: gp.jitter_used(),
+        compression,
+        compression_seconds,
     };
     let trained = TrainedModel {
         robot_name: model.name.clone(),
@@ -463,13 +668,8 @@ pub fn train(
         torque_scale: dataset.meta.torque_scale,
         dt: settings.dt,
         training_queries: n,
-        novelty: NoveltyIndex {
-            mean: scaler.mean,
-            mult,
-            points,
-            m: mi,
-        },
         gp,
+        output_basis,
         robot,
     };
     Ok((trained, report))

@@ -24,7 +24,12 @@ fn training_report_is_sane() {
     assert_eq!(rep.failed_records_skipped, 1);
     assert_eq!(rep.m, rep.n);
     assert_eq!(model.gp.n_inputs(), 13);
-    assert_eq!(model.gp.n_outputs(), 181);
+    // Default: the 180 weights compressed to k principal components, plus T_f.
+    let c = rep.compression.as_ref().expect("default compression");
+    assert_eq!(c.outputs, 180);
+    assert_eq!(model.gp.n_outputs(), c.components + 1);
+    assert_eq!(model.n_weights(), 180);
+    assert_eq!(model.predict_mean(&[0.1; 13]).unwrap().len(), 181);
     // Quintic motions are smooth: the decoder fit follows them closely and ends exactly.
     assert!(rep.position_error.max < 1e-3, "{:?}", rep.position_error);
     assert!(

@@ -33,6 +33,23 @@ fn cpu_seconds() -> f64 {
     (tick(11) + tick(12)) / 100.0
 }
 
+/// Process CPU time of all threads (Linux `CLOCK_PROCESS_CPUTIME_ID`), s, nanosecond resolution.
+fn process_cpu() -> f64 {
+    #[repr(C)]
+    struct Timespec {
+        sec: i64,
+        nsec: i64,
+    }
+    unsafe extern "C" {
+        fn clock_gettime(clk: i32, ts: *mut Timespec) -> i32;
+    }
+    let mut ts = Timespec { sec: 0, nsec: 0 };
+    // SAFETY: clock_gettime writes one timespec; CLOCK_PROCESS_CPUTIME_ID = 2 on Linux.
+    let rc = unsafe { clock_gettime(2, &mut ts) };
+    assert_eq!(rc, 0, "clock_gettime failed");
+    ts.sec as f64 + ts.nsec as f64 * 1e-9
+}
+
 fn load_average() -> String {
     std::fs::read_to_string("/proc/loadavg")
         .unwrap_or_default()
@@ -220,6 +237,41 @@ fn main() {
         times32[0]
     );
     gp.set_single_precision_weights(false);
+
+    // All four single-query modes in one interleaved loop (same load for each): wall median
+    // and process CPU time per query.
+    let modes = [(false, false), (true, false), (false, true), (true, true)];
+    let mut wall: Vec<Vec<f64>> = (0..4).map(|_| Vec::with_capacity(q)).collect();
+    let mut cpu = [0.0f64; 4];
+    let mut worst = [0.0f64; 4];
+    for (x, r) in qs.chunks(d).zip(ref64.chunks(p)) {
+        for (i, &(single, split)) in modes.iter().enumerate() {
+            if gp.single_precision_weights() != single {
+                gp.set_single_precision_weights(single);
+            }
+            gp.set_split_mean(split);
+            let (c0, t) = (process_cpu(), Instant::now());
+            gp.predict_mean_into(x, &mut scratch, &mut out).unwrap();
+            wall[i].push(t.elapsed().as_secs_f64() * 1e3);
+            cpu[i] += process_cpu() - c0;
+            for ((a, b), s) in out.iter().zip(r).zip(&ystd) {
+                worst[i] = worst[i].max((a - b).abs() / s);
+            }
+        }
+    }
+    for (i, &(single, split)) in modes.iter().enumerate() {
+        let med = median(&mut wall[i]);
+        println!(
+            "MODE weights {} split {split}: wall median {med:.4} ms (p10 {:.4}, p90 {:.4}), process CPU {:.4} ms per query; max |mean - f64 one-thread mean| / output std {:.2e}",
+            if single { "f32" } else { "f64" },
+            wall[i][q / 10],
+            wall[i][q * 9 / 10],
+            cpu[i] * 1e3 / q as f64,
+            worst[i]
+        );
+    }
+    gp.set_single_precision_weights(false);
+    gp.set_split_mean(false);
 
     let mut batch = vec![0.0; q * p];
     let t = Instant::now();

@@ -47,6 +47,9 @@ pub(crate) struct Core {
     #[serde(skip)]
     pub alpha32: Option<Vec<f32>>,
     pub variance: Option<VarianceFactors>,
+    /// Split the single-query mean over two rayon tasks (run-time choice, not serialised).
+    #[serde(skip)]
+    pub split_mean: bool,
 }
 
 /// Caller-owned workspace for single-query prediction; sized by [`crate::SparseGp::scratch`]
@@ -61,18 +64,59 @@ pub struct PredictScratch {
     v: Vec<f64>,
     /// Second triangular-solve workspace, `m` (variance only).
     w: Vec<f64>,
+    /// Partial sums of the second half of a split mean, `p` (empty: no split possible).
+    out2: Vec<f64>,
 }
 
 impl PredictScratch {
-    /// Workspace for a model with `d` inputs and `m` basis (inducing) points.
+    /// Workspace for a model with `d` inputs and `m` basis (inducing) points. (It cannot
+    /// serve the two-task mean of [`crate::SparseGp::set_split_mean`], which then runs on one
+    /// thread; the model's own `scratch()` can.)
     pub fn new(d: usize, m: usize) -> Self {
+        Self::with_outputs(d, m, 0)
+    }
+
+    /// Workspace for `d` inputs, `m` basis points and `p` outputs (`p` doubles more than
+    /// [`PredictScratch::new`], used by the two-task mean).
+    pub fn with_outputs(d: usize, m: usize, p: usize) -> Self {
         Self {
             u: vec![0.0; d],
             k: vec![0.0; m],
             v: vec![0.0; m],
             w: vec![0.0; m],
+            out2: vec![0.0; p],
         }
     }
+
+    /// Unit-free kernel correlations `k_a / s_f^2 = exp(-(x - z_a)^T W (x - z_a))` in `[0, 1]`
+    /// between the last predicted query `x` and the `m` basis (inducing) points `z_a`, in basis
+    /// order; valid after any `predict_*_into` call with this scratch (undefined contents before
+    /// the first). Costs nothing: the prediction computes them anyway.
+    pub fn kernel_values(&self) -> &[f64] {
+        &self.k
+    }
+
+    /// `max_a k_a / s_f^2` over [`PredictScratch::kernel_values`] (1 on a basis point, towards 0
+    /// far from all of them); `0` for an empty basis. One pass over `m` values, no allocation.
+    pub fn max_kernel_value(&self) -> f64 {
+        max_value(&self.k)
+    }
+}
+
+/// Maximum of non-negative values with four independent accumulators (vectorisable).
+fn max_value(v: &[f64]) -> f64 {
+    let mut acc = [0.0f64; 4];
+    let chunks = v.chunks_exact(4);
+    let tail = chunks.remainder();
+    for c in chunks {
+        for (a, &x) in acc.iter_mut().zip(c) {
+            *a = if x > *a { x } else { *a };
+        }
+    }
+    for &x in tail {
+        acc[0] = if x > acc[0] { x } else { acc[0] };
+    }
+    acc[0].max(acc[1]).max(acc[2].max(acc[3]))
 }
 
 impl Core {
@@ -115,11 +159,12 @@ impl Core {
             alpha,
             alpha32: None,
             variance,
+            split_mean: false,
         }
     }
 
     pub fn scratch(&self) -> PredictScratch {
-        PredictScratch::new(self.d, self.m)
+        PredictScratch::with_outputs(self.d, self.m, self.p)
     }
 
     fn check(&self, x: &[f64], out: &[f64], s: &PredictScratch) -> Result<()> {
@@ -153,26 +198,64 @@ impl Core {
         Ok(())
     }
 
-    /// `s.k[a] = exp(-|u - z_a|^2)`.
+    /// `s.u = scaled query`, then `s.k[a] = exp(-|u - z_a|^2)`.
     #[inline]
     fn kernel_vector(&self, x: &[f64], s: &mut PredictScratch) {
-        for ((u, x), (mu, mult)) in
-            s.u.iter_mut()
-                .zip(x)
-                .zip(self.x_scaler.mean.iter().zip(&self.x_mult))
+        self.scale_query(x, &mut s.u);
+        sq_dist_exp(&self.basis_t, self.m, 0, &s.u, &mut s.k);
+    }
+
+    #[inline]
+    fn scale_query(&self, x: &[f64], u: &mut [f64]) {
+        for ((u, x), (mu, mult)) in u
+            .iter_mut()
+            .zip(x)
+            .zip(self.x_scaler.mean.iter().zip(&self.x_mult))
         {
             *u = (x - mu) * mult;
         }
-        sq_dist_exp(&self.basis_t, &s.u, &mut s.k);
     }
 
     /// `out = y_mean + alpha^T k` (f64 or single-precision weights), SIMD-dispatched.
     #[inline]
     fn combine(&self, k: &[f64], out: &mut [f64]) {
         out.copy_from_slice(&self.y_scaler.mean);
+        self.accumulate(0, k, out);
+    }
+
+    /// `out += alpha[first.., :]^T k` over the rows `first .. first + k.len()`.
+    #[inline]
+    fn accumulate(&self, first: usize, k: &[f64], out: &mut [f64]) {
+        let (p, rows) = (self.p, first..first + k.len());
         match &self.alpha32 {
-            Some(a32) => combine_f32(a32, k, self.p, out),
-            None => combine_f64(&self.alpha, k, self.p, out),
+            Some(a32) => combine_f32(&a32[rows.start * p..rows.end * p], k, p, out),
+            None => combine_f64(&self.alpha[rows.start * p..rows.end * p], k, p, out),
+        }
+    }
+
+    /// The mean with the basis split in two halves, one rayon task each (kernel values and
+    /// the product for its half); the halves' sums are added at the end.
+    fn mean_split(&self, x: &[f64], s: &mut PredictScratch, out: &mut [f64]) {
+        self.scale_query(x, &mut s.u);
+        // Multiple of 4 so both halves use the 4-row loop fully.
+        let h = (self.m / 2) & !3;
+        let PredictScratch { u, k, out2, .. } = s;
+        let (k_lo, k_hi) = k.split_at_mut(h);
+        let u: &[f64] = u;
+        rayon::join(
+            || {
+                sq_dist_exp(&self.basis_t, self.m, 0, u, k_lo);
+                out.copy_from_slice(&self.y_scaler.mean);
+                self.accumulate(0, k_lo, out);
+            },
+            || {
+                sq_dist_exp(&self.basis_t, self.m, h, u, k_hi);
+                out2.fill(0.0);
+                self.accumulate(h, k_hi, out2);
+            },
+        );
+        for (o, b) in out.iter_mut().zip(out2.iter()) {
+            *o += b;
         }
     }
 
@@ -188,8 +271,12 @@ impl Core {
         out: &mut [f64],
     ) -> Result<()> {
         self.check(x, out, s)?;
-        self.kernel_vector(x, s);
-        self.combine(&s.k, out);
+        if self.split_mean && s.out2.len() == self.p && self.m >= 64 {
+            self.mean_split(x, s, out);
+        } else {
+            self.kernel_vector(x, s);
+            self.combine(&s.k, out);
+        }
         Ok(())
     }
 
@@ -340,10 +427,36 @@ fn combine_rows_avx2_f64(alpha: &[f64], k: &[f64], p: usize, out: &mut [f64]) {
     combine_rows(alpha, k, p, out)
 }
 
+/// Single-precision weights: the four-row partial sum `sum_{r<4} k_r alpha_r` is formed in f32
+/// (8 lanes per AVX2 register instead of 4, one conversion per four weights) and added to the
+/// f64 accumulator `out`. Error per output at most about `6 * 2^-24 sum_a |k_a alpha_aj|` (weight,
+/// kernel value, product and three additions rounded in f32), measured in the crate's tests
+/// and `examples/paper_scale.rs`.
+#[inline(always)]
+fn combine_rows_f32(alpha: &[f32], k: &[f64], p: usize, out: &mut [f64]) {
+    let rows4 = alpha.chunks_exact(4 * p);
+    let tail = rows4.remainder();
+    for (r, kk) in rows4.zip(k.chunks_exact(4)) {
+        let (r0, rest) = r.split_at(p);
+        let (r1, rest) = rest.split_at(p);
+        let (r2, r3) = rest.split_at(p);
+        let (k0, k1, k2, k3) = (kk[0] as f32, kk[1] as f32, kk[2] as f32, kk[3] as f32);
+        for ((((o, a0), a1), a2), a3) in out.iter_mut().zip(r0).zip(r1).zip(r2).zip(r3) {
+            *o += f64::from((k0 * a0 + k1 * a1) + (k2 * a2 + k3 * a3));
+        }
+    }
+    let done = k.len() - tail.len() / p;
+    for (r, &kk) in tail.chunks_exact(p).zip(&k[done..]) {
+        for (o, a) in out.iter_mut().zip(r) {
+            *o += kk * f64::from(*a);
+        }
+    }
+}
+
 #[cfg(target_arch = "x86_64")]
 #[target_feature(enable = "avx2,fma")]
 fn combine_rows_avx2_f32(alpha: &[f32], k: &[f64], p: usize, out: &mut [f64]) {
-    combine_rows(alpha, k, p, out)
+    combine_rows_f32(alpha, k, p, out)
 }
 
 #[inline]
@@ -375,16 +488,17 @@ fn combine_f32(alpha: &[f32], k: &[f64], p: usize, out: &mut [f64]) {
         unsafe { combine_rows_avx2_f32(alpha, k, p, out) };
         return;
     }
-    combine_rows(alpha, k, p, out)
+    combine_rows_f32(alpha, k, p, out)
 }
 
-/// `k[a] = exp(-sum_k (z[k * m + a] - u[k])^2)`, vectorised over the `m` basis points.
+/// `k[a] = exp(-sum_k (z[k * m + first + a] - u[k])^2)` for `a < k.len()`, vectorised over the
+/// basis points (`m` is the stride of the dimension-major basis).
 #[inline(always)]
-fn sq_dist_exp_body(basis_t: &[f64], u: &[f64], k: &mut [f64]) {
-    let m = k.len();
+fn sq_dist_exp_body(basis_t: &[f64], m: usize, first: usize, u: &[f64], k: &mut [f64]) {
+    let len = k.len();
     k.fill(0.0);
     for (d, &ud) in u.iter().enumerate() {
-        let z = &basis_t[d * m..(d + 1) * m];
+        let z = &basis_t[d * m + first..d * m + first + len];
         for (r, &zk) in k.iter_mut().zip(z) {
             let t = zk - ud;
             *r += t * t;
@@ -397,16 +511,16 @@ fn sq_dist_exp_body(basis_t: &[f64], u: &[f64], k: &mut [f64]) {
 
 #[cfg(target_arch = "x86_64")]
 #[target_feature(enable = "avx2,fma")]
-fn sq_dist_exp_avx2(basis_t: &[f64], u: &[f64], k: &mut [f64]) {
-    sq_dist_exp_body(basis_t, u, k)
+fn sq_dist_exp_avx2(basis_t: &[f64], m: usize, first: usize, u: &[f64], k: &mut [f64]) {
+    sq_dist_exp_body(basis_t, m, first, u, k)
 }
 
-fn sq_dist_exp(basis_t: &[f64], u: &[f64], k: &mut [f64]) {
+fn sq_dist_exp(basis_t: &[f64], m: usize, first: usize, u: &[f64], k: &mut [f64]) {
     #[cfg(target_arch = "x86_64")]
     if has_avx2_fma() {
         // SAFETY: the CPU supports AVX2 and FMA (checked just above).
-        unsafe { sq_dist_exp_avx2(basis_t, u, k) };
+        unsafe { sq_dist_exp_avx2(basis_t, m, first, u, k) };
         return;
     }
-    sq_dist_exp_body(basis_t, u, k)
+    sq_dist_exp_body(basis_t, m, first, u, k)
 }

@@ -187,12 +187,34 @@ impl SparseGp {
 
     /// Use a single-precision copy of the weights for the mean (`true`) or the f64 weights
     /// (`false`, the default after fitting). The m x p product is memory-bound (12.3 MB per
-    /// query in f64 at paper scale); f32 halves the bytes. Each output then carries an extra
-    /// absolute error of at most `2^-24 sum_a |k_a alpha_aj|` (accumulation stays f64).
+    /// query in f64 at paper scale); f32 halves the bytes. Partial sums over four basis points
+    /// are formed in f32 and accumulated in f64, so each output carries an extra absolute error
+    /// of at most about `6 * 2^-24 sum_a |k_a alpha_aj|`.
     /// Variance prediction is unaffected. The choice is not serialised: call this again after
-    /// deserialising a model.
+    /// deserialising a model. Measured at the paper's shape (m = 8500, p = 181, random smooth
+    /// outputs): max deviation from the f64 mean 2e-7 output standard deviations, latency
+    /// 0.33 ms vs 0.46 ms, see `notes/bench-sgpr-2.md`.
     pub fn set_single_precision_weights(&mut self, on: bool) {
         self.core.set_single_precision(on);
+    }
+
+    /// Split the single-query mean ([`SparseGp::predict_mean_into`]) over two rayon tasks
+    /// (`true`), each computing the kernel values and the weight product for half of the `m`
+    /// basis points, or keep it on the calling thread (`false`, the default). The product is
+    /// bound by memory bandwidth, which two cores share only partly, so this can cut the
+    /// latency when a second core is idle; it costs more CPU time in total, waits for a rayon
+    /// worker (slower than one thread on a busy machine), and rayon's queues may allocate now
+    /// and then (the one-thread path allocates nothing). Results differ from the one-thread
+    /// mean only by the order of the final sum (a few ulps). Needs a scratch from
+    /// [`SparseGp::scratch`] (a [`PredictScratch::new`] one falls back to one thread). Not
+    /// serialised.
+    pub fn set_split_mean(&mut self, on: bool) {
+        self.core.split_mean = on;
+    }
+
+    /// Whether the single-query mean is split over two rayon tasks.
+    pub fn split_mean(&self) -> bool {
+        self.core.split_mean
     }
 
     /// Whether the mean uses single-precision weights.
