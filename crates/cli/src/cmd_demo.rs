@@ -121,6 +121,7 @@ pub fn plot_eval(e: &Eval, dir: &Path) -> Result<Vec<PathBuf>> {
                 },
                 dots(&|q| q.raw_duration, "learned, as predicted", 0),
                 dots(&|q| q.plan_duration, "learned, prolonged", 1),
+                dots(&|q| q.limit_duration, "learned, scaled to the limit", 2),
             ],
             hlines: vec![],
         };
@@ -131,6 +132,11 @@ pub fn plot_eval(e: &Eval, dir: &Path) -> Result<Vec<PathBuf>> {
             curves: vec![
                 dots(&|q| q.raw_peak_utilization, "learned, as predicted", 0),
                 dots(&|q| q.plan_peak_utilization, "learned, prolonged", 1),
+                dots(
+                    &|q| q.limit_peak_utilization,
+                    "learned, scaled to the limit",
+                    2,
+                ),
             ],
             hlines: vec![(1.0, "limit".into()), (1.05, "limit + 5 %".into())],
         };
@@ -174,7 +180,12 @@ fn plot_baselines(e: &Eval, dir: &Path) -> Result<Vec<PathBuf>> {
             .collect()
     };
     let vio = |u: f64| ((u - 1.0) * 100.0).max(0.0);
-    let series = vec!["optimal".to_string(), "Ruckig".into(), "learned".into()];
+    let series = vec![
+        "optimal".to_string(),
+        "Ruckig".into(),
+        "learned (prolong)".into(),
+        "learned (scaled to limit)".into(),
+    ];
     let dur = BoxPanel {
         title: "motion duration per payload".into(),
         x_label: "payload (kg)".into(),
@@ -188,6 +199,7 @@ fn plot_baselines(e: &Eval, dir: &Path) -> Result<Vec<PathBuf>> {
                     of(m, &|q| q.optimal_duration),
                     of(m, &|q| q.ruckig_duration),
                     of(m, &|q| q.plan_duration),
+                    of(m, &|q| q.limit_duration),
                 ]
             })
             .collect(),
@@ -206,6 +218,7 @@ fn plot_baselines(e: &Eval, dir: &Path) -> Result<Vec<PathBuf>> {
                     of(m, &|q| vio(q.optimal_peak_utilization)),
                     of(m, &|q| vio(q.ruckig_peak_utilization)),
                     of(m, &|q| vio(q.plan_peak_utilization)),
+                    of(m, &|q| vio(q.limit_peak_utilization)),
                 ]
             })
             .collect(),

@@ -25,7 +25,7 @@ use std::time::Instant;
 use tomp_dynamics::Data;
 use tomp_dynamics::ik::{OpwParameters, opw_inverse_with};
 use tomp_optimal::{RobotDynamics, Status, Workspace};
-use tomp_planner::{PlanInput, PlanOutput, PlanSettings, Planner};
+use tomp_planner::{PlanInput, PlanOutput, PlanSettings, Planner, TimeScaling};
 
 /// `tomp eval`.
 #[derive(clap::Args, Debug, Clone)]
@@ -177,6 +177,13 @@ pub struct QueryResult {
     /// Novelty of the query.
     #[serde(deserialize_with = "f64_or_nan")]
     pub novelty: f64,
+    /// Plan scaled to the torque limit both ways ([`TimeScaling::ToLimit`]): duration (s), NaN
+    /// when refused.
+    #[serde(default = "nan", deserialize_with = "f64_or_nan")]
+    pub limit_duration: f64,
+    /// Its peak torque utilisation.
+    #[serde(default = "nan", deserialize_with = "f64_or_nan")]
+    pub limit_peak_utilization: f64,
     /// Single-thread plan latency (µs), NaN when refused.
     #[serde(default = "nan", deserialize_with = "f64_or_nan")]
     pub plan_us: f64,
@@ -212,6 +219,9 @@ pub struct RuckigReport {
     /// Mean over the queries of T_ruckig / T_learned (shipped plan).
     #[serde(deserialize_with = "f64_or_nan")]
     pub mean_duration_ratio_to_learned: f64,
+    /// Mean over the queries of T_ruckig / T_learned with the plan scaled to the limit.
+    #[serde(default = "nan", deserialize_with = "f64_or_nan")]
+    pub mean_duration_ratio_to_learned_scaled: f64,
     /// Mean over the queries of T_ruckig / T_optimal.
     #[serde(deserialize_with = "f64_or_nan")]
     pub mean_duration_ratio_to_optimal: f64,
@@ -739,6 +749,10 @@ pub fn row_of(
 pub fn plan_references(planner: &Planner, refs: &[Reference]) -> Result<Vec<QueryResult>> {
     let d = planner.robot().nv;
     let raw = raw_planner(planner)?;
+    let to_limit = Planner::from_trained(planner.model().clone())?.with_settings(PlanSettings {
+        time_scaling: TimeScaling::ToLimit,
+        ..planner.settings().clone()
+    })?;
     let mut scratch = planner.scratch();
     let mut out = planner.output();
     let mut results = Vec::new();
@@ -756,6 +770,8 @@ pub fn plan_references(planner: &Planner, refs: &[Reference]) -> Result<Vec<Quer
             raw_peak_utilization: raw_util,
             nominal_raw_duration: f64::NAN,
             nominal_raw_peak_utilization: f64::NAN,
+            limit_duration: f64::NAN,
+            limit_peak_utilization: f64::NAN,
             plan_duration: f64::NAN,
             plan_peak_utilization: f64::NAN,
             time_scaling: f64::NAN,
@@ -766,6 +782,10 @@ pub fn plan_references(planner: &Planner, refs: &[Reference]) -> Result<Vec<Quer
             ruckig_us: f64::NAN,
             error: None,
         };
+        if let Ok(p) = to_limit.plan(&input) {
+            q.limit_duration = p.duration;
+            q.limit_peak_utilization = p.peak_torque_utilization;
+        }
         match shipped {
             Ok(()) => {
                 q.plan_us = out.calculation_duration;
@@ -838,6 +858,13 @@ pub fn evaluate(
         margin,
         &|r| r.plan_duration,
         &|r| r.plan_peak_utilization,
+    ));
+    rows.push(row_of(
+        "scale_to_limit",
+        &results,
+        margin,
+        &|r| r.limit_duration,
+        &|r| r.limit_peak_utilization,
     ));
 
     // Ruckig baseline, tuned on the test queries as the paper did.
@@ -957,6 +984,7 @@ fn ruckig_baseline(
     let mut vio = Vec::new();
     let mut us = Vec::new();
     let (mut to_learned, mut n_learned, mut to_opt) = (0.0, 0usize, 0.0);
+    let (mut to_scaled, mut n_scaled) = (0.0, 0usize);
     for (r, (a, z, p)) in results.iter_mut().zip(&qs) {
         // Warm the cache once, then time (the first call of a fresh input pays page faults).
         let o = b.plan(a, z, p)?;
@@ -970,12 +998,17 @@ fn ruckig_baseline(
             to_learned += o.duration / r.plan_duration;
             n_learned += 1;
         }
+        if r.limit_duration.is_finite() {
+            to_scaled += o.duration / r.limit_duration;
+            n_scaled += 1;
+        }
     }
     let within = vio.iter().filter(|v| **v <= margin * 100.0 + 1e-9).count();
     Ok(RuckigReport {
         accel_limits: tuning.limits.acceleration.clone(),
         tuning,
         mean_duration_ratio_to_learned: to_learned / n_learned.max(1) as f64,
+        mean_duration_ratio_to_learned_scaled: to_scaled / n_scaled.max(1) as f64,
         mean_duration_ratio_to_optimal: to_opt / results.len().max(1) as f64,
         torque_violation_pct: MeanMax::of(&vio),
         within_margin_pct: 100.0 * within as f64 / vio.len().max(1) as f64,
@@ -1149,7 +1182,7 @@ pub fn print_table(e: &Eval) {
     );
     if let Some(r) = &e.ruckig {
         println!(
-            "ruckig: accel limits {:?} rad/s^2 (worst case x{:.3}, raised to x{:.3}); T_ruckig / T_learned {:.3}, / T_optimal {:.3}; violation {:.2} % mean ({:.2} % max), {:.1} % within 5 %; compute {:.1} us median",
+            "ruckig: accel limits {:?} rad/s^2 (worst case x{:.3}, raised to x{:.3}); T_ruckig / T_learned {:.3} (scaled to the limit {:.3}), / T_optimal {:.3}; violation {:.2} % mean ({:.2} % max), {:.1} % within 5 %; compute {:.1} us median",
             r.accel_limits
                 .iter()
                 .map(|a| (a * 10.0).round() / 10.0)
@@ -1157,6 +1190,7 @@ pub fn print_table(e: &Eval) {
             r.tuning.worst_case_scale,
             r.tuning.scale,
             r.mean_duration_ratio_to_learned,
+            r.mean_duration_ratio_to_learned_scaled,
             r.mean_duration_ratio_to_optimal,
             r.torque_violation_pct.mean,
             r.torque_violation_pct.max,

@@ -133,8 +133,8 @@ pub use error::PlanError;
 pub use file::ModelHeader;
 pub use model::{OutputBasis, RobotSpec, TrainedModel};
 pub use planner::{
-    NoveltyMode, PlanInput, PlanOutput, PlanScratch, PlanSettings, Planner, State, Trajectory,
-    Warnings,
+    NoveltyMode, PlanInput, PlanOutput, PlanScratch, PlanSettings, Planner, State, TimeScaling,
+    Trajectory, Warnings,
 };
 pub use train::{
     CompressionReport, HyperparameterChoice, OutputCompression, Spread, TrainReport, TrainSettings,

@@ -53,6 +53,41 @@ pub struct PlanSettings {
     pub end_position_tolerance: f64,
     /// Largest |qd(T)| accepted (rad/s, > 0). Default 1e-3.
     pub end_velocity_tolerance: f64,
+    /// What the time scaling aims for. Default [`TimeScaling::Prolong`] (the paper's rule).
+    #[serde(default)]
+    pub time_scaling: TimeScaling,
+    /// With [`TimeScaling::ToLimit`]: the peak torque utilisation aimed at (in (0, 1 + margin]).
+    /// Default 1 (the nominal limits).
+    #[serde(default = "one")]
+    pub target_utilization: f64,
+    /// With [`TimeScaling::ToLimit`]: the smallest time-scaling factor (speed-up bound, in
+    /// (0, 1]). Default 0.8.
+    #[serde(default = "min_scaling")]
+    pub min_time_scaling: f64,
+}
+
+fn one() -> f64 {
+    1.0
+}
+
+fn min_scaling() -> f64 {
+    0.8
+}
+
+/// The time-scaling rule of [`Planner::plan`]. Time scaling `t -> s t` keeps the path and scales
+/// the inertial and Coriolis torques by `1/s^2`; gravity does not scale and friction follows the
+/// velocity `qd/s`, so the planner evaluates the exact torque split at each candidate `s`.
+#[derive(Clone, Copy, Debug, Default, PartialEq, Eq, Serialize, Deserialize)]
+pub enum TimeScaling {
+    /// Slow the prediction down only when it is over `1 + torque_margin` (or a velocity
+    /// limit), to the smallest factor that brings it within (the paper's "prolong").
+    #[default]
+    Prolong,
+    /// Scale the prediction both ways so that its peak utilisation is `target_utilization`:
+    /// slower when over it, faster (down to `min_time_scaling`) when under it. A model trained
+    /// on backed-off ground truth predicts motions a few percent slower than the limits allow;
+    /// this gives the time back while never exceeding `1 + torque_margin`.
+    ToLimit,
 }
 
 impl Default for PlanSettings {
@@ -68,6 +103,9 @@ impl Default for PlanSettings {
             novelty_is_error: false,
             end_position_tolerance: 1e-4,
             end_velocity_tolerance: 1e-3,
+            time_scaling: TimeScaling::Prolong,
+            target_utilization: 1.0,
+            min_time_scaling: 0.8,
         }
     }
 }
@@ -98,6 +136,12 @@ impl PlanSettings {
         }
         if !(self.end_position_tolerance > 0.0 && self.end_velocity_tolerance > 0.0) {
             return bad("end_*_tolerance", "must be > 0");
+        }
+        if !(self.target_utilization > 0.0 && self.target_utilization <= 1.0 + self.torque_margin) {
+            return bad("target_utilization", "must be in (0, 1 + torque_margin]");
+        }
+        if !(self.min_time_scaling > 0.0 && self.min_time_scaling <= 1.0) {
+            return bad("min_time_scaling", "must be in (0, 1]");
         }
         Ok(())
     }
@@ -279,7 +323,8 @@ pub struct PlanOutput {
     pub predicted_duration: f64,
     /// Final duration (s) = predicted duration x time scaling.
     pub duration: f64,
-    /// Time-scaling factor tau >= 1 applied (1: not prolonged).
+    /// Time-scaling factor tau applied (1: as predicted; > 1 prolonged; < 1 sped up, only with
+    /// [`TimeScaling::ToLimit`]).
     pub time_scaling: f64,
     /// max over samples and joints of |tau_j| / tau_max_j (1 = at the limit).
     pub peak_torque_utilization: f64,
@@ -734,7 +779,13 @@ impl Planner {
         let allowed = 1.0 + st.torque_margin;
         let (mut peak, mut joint, mut vpeak) = self.full_check(s, &mut out.trajectory.tau);
         let mut scale = 1.0;
-        if peak > allowed || vpeak > 1.0 {
+        let (goal, s_min) = match st.time_scaling {
+            TimeScaling::Prolong => (allowed, 1.0),
+            TimeScaling::ToLimit => (st.target_utilization, st.min_time_scaling),
+        };
+        let off_target = st.time_scaling == TimeScaling::ToLimit
+            && (peak > goal || peak < goal * (1.0 - 2.0 * st.scaling_tolerance));
+        if peak > allowed || vpeak > 1.0 || off_target {
             // Exact split of the torque by time-scaling class, then the smallest factor.
             {
                 let PlanScratch {
@@ -746,11 +797,12 @@ impl Planner {
                 } = s;
                 split.compute(rigid, data, &dec.q, &dec.qd, &dec.qdd);
             }
-            let found = s.split.min_scale(
+            let found = s.split.min_scale_in(
                 &s.full,
                 &self.tau_max,
                 &self.qd_max,
-                allowed,
+                goal,
+                s_min,
                 st.max_time_scaling,
                 st.scaling_tolerance,
             );

@@ -113,17 +113,34 @@ impl TorqueSplit {
         s_max: f64,
         tol: f64,
     ) -> Option<f64> {
-        let s_vel = self.peak_velocity_utilization(vmax).max(1.0);
+        self.min_scale_in(model, limits, vmax, allowed, 1.0, s_max, tol)
+    }
+
+    /// As [`TorqueSplit::min_scale`] over `[s_min, s_max]`: with `s_min < 1` the motion may also
+    /// be sped up (the smallest feasible factor is returned, `s_min` itself when that is
+    /// feasible). `s = 1` reproduces the decoded samples, so a feasible decode always has an
+    /// answer `<= 1`.
+    #[allow(clippy::too_many_arguments)]
+    pub fn min_scale_in(
+        &mut self,
+        model: &Model,
+        limits: &[f64],
+        vmax: &[f64],
+        allowed: f64,
+        s_min: f64,
+        s_max: f64,
+        tol: f64,
+    ) -> Option<f64> {
+        let s_vel = self.peak_velocity_utilization(vmax);
         let ok = |this: &mut Self, s: f64| {
             s >= s_vel && this.peak_utilization(model, limits, s) <= allowed
         };
-        let mut lo = 1.0f64;
-        let mut hi = s_vel.max(1.0);
+        let mut lo = s_min;
+        let mut hi = s_vel.max(s_min);
         if ok(self, hi) {
-            if hi == 1.0 {
-                return Some(1.0);
+            if hi == s_min {
+                return Some(s_min);
             }
-            lo = 1.0;
         } else {
             let mut found = false;
             while hi < s_max {

@@ -8,7 +8,9 @@ use common::*;
 use rayon::prelude::*;
 use tomp_dynamics::{Data, Model};
 use tomp_planner::file::{self, FileError, ModelHeader};
-use tomp_planner::{PlanError, PlanInput, PlanSettings, Planner, RobotSpec, TrainedModel};
+use tomp_planner::{
+    PlanError, PlanInput, PlanSettings, Planner, RobotSpec, TimeScaling, TrainedModel,
+};
 
 fn tmp(name: &str) -> std::path::PathBuf {
     std::env::temp_dir().join(format!(
@@ -127,6 +129,11 @@ fn corrupted_truncated_and_foreign_files_fail_with_the_right_error() {
 
 /// Independent torque recomputation with a fresh dynamics model.
 fn check_trajectory(q: &PlanInput, out: &tomp_planner::PlanOutput, allowed: f64) {
+    check_scaled(q, out, allowed, 1.0)
+}
+
+/// As [`check_trajectory`], for a planner that may speed up down to `min_scale`.
+fn check_scaled(q: &PlanInput, out: &tomp_planner::PlanOutput, allowed: f64, min_scale: f64) {
     let mut m = Model::from_urdf_str(IRB).unwrap();
     m.set_payload(&RobotSpec::from_urdf(IRB).payload(q.payload))
         .unwrap();
@@ -167,7 +174,7 @@ fn check_trajectory(q: &PlanInput, out: &tomp_planner::PlanOutput, allowed: f64)
             .abs()
             < 1e-9
     );
-    assert!(out.time_scaling >= 1.0);
+    assert!(out.time_scaling >= min_scale);
 }
 
 #[test]
@@ -217,6 +224,61 @@ fn every_planned_trajectory_is_within_the_margin_and_ends_at_rest() {
         }
     }
     eprintln!("prolonged at 5%: {prolonged}/40, needed prolonging at 0%: {tight}/40");
+}
+
+#[test]
+fn scaling_to_the_limit_gives_back_the_backoff_and_stays_within_the_margin() {
+    // The stand-in ground truth is 3 % under the limits, so most predictions peak below 1: the
+    // ToLimit rule speeds them up to the target, never past the margin, and is never slower than
+    // the paper's rule when the target is the margin itself.
+    let (model, _) = trained();
+    let prolong = Planner::from_trained(model.clone()).unwrap();
+    let to_limit = |target: f64| {
+        Planner::from_trained(model.clone())
+            .unwrap()
+            .with_settings(PlanSettings {
+                time_scaling: TimeScaling::ToLimit,
+                target_utilization: target,
+                ..PlanSettings::default()
+            })
+            .unwrap()
+    };
+    let (at_one, at_margin) = (to_limit(1.0), to_limit(1.05));
+    let mut sped_up = 0;
+    for q in &queries(30, 9) {
+        let p = prolong.plan(q).unwrap();
+        let a = at_one.plan(q).unwrap();
+        check_scaled(q, &a, 1.05, 0.8);
+        // On target unless clamped by the speed-up bound.
+        assert!(
+            (a.peak_torque_utilization - 1.0).abs() < 0.01 || a.time_scaling <= 0.8 + 1e-9,
+            "peak {} at scale {}",
+            a.peak_torque_utilization,
+            a.time_scaling
+        );
+        sped_up += (a.time_scaling < 1.0) as usize;
+        let b = at_margin.plan(q).unwrap();
+        check_scaled(q, &b, 1.05, 0.8);
+        assert!(
+            b.duration <= p.duration * (1.0 + 4e-3),
+            "{} > {}",
+            b.duration,
+            p.duration
+        );
+    }
+    assert!(sped_up > 0, "no prediction was under the limit");
+    // Bad settings are refused.
+    let bad = PlanSettings {
+        time_scaling: TimeScaling::ToLimit,
+        min_time_scaling: 0.0,
+        ..PlanSettings::default()
+    };
+    assert!(
+        Planner::from_trained(model.clone())
+            .unwrap()
+            .with_settings(bad)
+            .is_err()
+    );
 }
 
 #[test]
