@@ -66,6 +66,10 @@ pub struct EvalArgs {
     /// Active-learning sweep JSON written by `tomp sweep`, copied into the output.
     #[arg(long)]
     pub sweep: Option<PathBuf>,
+    /// Single-precision GP weights in the shipped planner (the mean's m x k product reads half
+    /// the bytes; the deviation from f64 is reported).
+    #[arg(long)]
+    pub f32_weights: bool,
     /// No progress bar.
     #[arg(long)]
     pub quiet: bool,
@@ -184,6 +188,9 @@ pub struct QueryResult {
     /// Its peak torque utilisation.
     #[serde(default = "nan", deserialize_with = "f64_or_nan")]
     pub limit_peak_utilization: f64,
+    /// Thread CPU time of the shipped plan (µs), NaN when refused.
+    #[serde(default = "nan", deserialize_with = "f64_or_nan")]
+    pub plan_cpu_us: f64,
     /// Single-thread plan latency (µs), NaN when refused.
     #[serde(default = "nan", deserialize_with = "f64_or_nan")]
     pub plan_us: f64,
@@ -310,8 +317,12 @@ pub struct Eval {
     pub model_torque_scale: f64,
     /// Rows (raw predictions, then prolonged).
     pub rows: Vec<Row>,
-    /// Plan latency over the evaluated queries, single thread (µs).
+    /// Plan latency over the evaluated queries, single thread, wall (µs).
     pub plan_latency_us: Latency,
+    /// The same in thread CPU time (µs): on a loaded machine the wall time includes time spent
+    /// descheduled.
+    #[serde(default)]
+    pub plan_latency_cpu_us: Latency,
     /// Optimal planner solve time (ms).
     pub optimal_solve_ms: Latency,
     /// Queries the planner refused (error), with reasons.
@@ -772,6 +783,7 @@ pub fn plan_references(planner: &Planner, refs: &[Reference]) -> Result<Vec<Quer
             nominal_raw_peak_utilization: f64::NAN,
             limit_duration: f64::NAN,
             limit_peak_utilization: f64::NAN,
+            plan_cpu_us: f64::NAN,
             plan_duration: f64::NAN,
             plan_peak_utilization: f64::NAN,
             time_scaling: f64::NAN,
@@ -788,7 +800,6 @@ pub fn plan_references(planner: &Planner, refs: &[Reference]) -> Result<Vec<Quer
         }
         match shipped {
             Ok(()) => {
-                q.plan_us = out.calculation_duration;
                 q.plan_duration = out.duration;
                 q.plan_peak_utilization = out.peak_torque_utilization;
                 q.time_scaling = out.time_scaling;
@@ -798,7 +809,39 @@ pub fn plan_references(planner: &Planner, refs: &[Reference]) -> Result<Vec<Quer
         }
         results.push(q);
     }
+    // Latency: the shipped planner alone over the queries, as a server would run it (the loop
+    // above interleaves three planners, whose weights would evict each other from the cache).
+    for q in results.iter_mut() {
+        let input = input_of(&q.x, d);
+        let c0 = thread_cpu_time();
+        let r = planner.plan_into(&input, &mut scratch, &mut out);
+        let cpu_us = (thread_cpu_time() - c0) * 1e6;
+        if r.is_ok() {
+            q.plan_us = out.calculation_duration;
+            q.plan_cpu_us = cpu_us;
+        }
+    }
     Ok(results)
+}
+
+/// Thread CPU time (s), Linux `CLOCK_THREAD_CPUTIME_ID` (NaN if the call fails).
+fn thread_cpu_time() -> f64 {
+    #[repr(C)]
+    struct Timespec {
+        sec: i64,
+        nsec: i64,
+    }
+    unsafe extern "C" {
+        fn clock_gettime(clk: i32, ts: *mut Timespec) -> i32;
+    }
+    let mut ts = Timespec { sec: 0, nsec: 0 };
+    // SAFETY: clock_gettime writes one timespec into the valid pointer; clock id 3 is
+    // CLOCK_THREAD_CPUTIME_ID on Linux.
+    let rc = unsafe { clock_gettime(3, &mut ts) };
+    if rc != 0 {
+        return f64::NAN;
+    }
+    ts.sec as f64 + ts.nsec as f64 * 1e-9
 }
 
 /// Flagged by the planner: a warning or a refusal.
@@ -933,6 +976,7 @@ pub fn evaluate(
         model_torque_scale: ts,
         rows,
         plan_latency_us: latency(&lat),
+        plan_latency_cpu_us: latency(&results.iter().map(|r| r.plan_cpu_us).collect::<Vec<_>>()),
         optimal_solve_ms: latency(&results.iter().map(|r| r.optimal_ms).collect::<Vec<_>>()),
         refused,
         ruckig: ruckig_report,
@@ -1173,9 +1217,11 @@ pub fn print_table(e: &Eval) {
         );
     }
     println!(
-        "plan latency (single thread): median {:.0} us, p99 {:.0} us; optimal planner: median {:.1} ms, p99 {:.1} ms; planner refused {} queries",
+        "plan latency (single thread): median {:.0} us, p99 {:.0} us wall; {:.0} us, {:.0} us thread CPU; optimal planner: median {:.1} ms, p99 {:.1} ms; planner refused {} queries",
         e.plan_latency_us.median,
         e.plan_latency_us.p99,
+        e.plan_latency_cpu_us.median,
+        e.plan_latency_cpu_us.p99,
         e.optimal_solve_ms.median,
         e.optimal_solve_ms.p99,
         e.refused
@@ -1231,7 +1277,26 @@ pub fn print_table(e: &Eval) {
 pub fn run(a: &EvalArgs) -> Result<()> {
     let l = pipeline::load(&a.scenario)?;
     let load = |p: &Path| Planner::load(p).with_context(|| format!("loading {}", p.display()));
-    let planner = load(&a.model)?;
+    let mut planner = load(&a.model)?;
+    if a.f32_weights {
+        let mut m = planner.model().clone();
+        m.gp.set_single_precision_weights(true);
+        let exact = Planner::from_trained(planner.model().clone())?;
+        planner = Planner::from_trained(m)?;
+        // Deviation of the f32 planner from the f64 one on the test queries (durations).
+        let qs = test_queries(&l, a.test_queries.min(200), a.seed)?;
+        let d = l.model.nv;
+        let mut dev: f64 = 0.0;
+        for x in &qs {
+            if let (Ok(p), Ok(q)) = (exact.plan(&input_of(x, d)), planner.plan(&input_of(x, d))) {
+                dev = dev.max(((p.duration - q.duration) / p.duration).abs());
+            }
+        }
+        eprintln!(
+            "f32 weights: largest relative duration change against f64 over {} queries {dev:.2e}",
+            qs.len()
+        );
+    }
     let nominal = a.nominal_model.as_deref().map(load).transpose()?;
     let o = EvalOptions {
         count: a.test_queries,

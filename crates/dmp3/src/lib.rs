@@ -344,6 +344,7 @@
 mod decode;
 mod encode;
 mod error;
+mod limits;
 mod model;
 pub mod profiles;
 mod settings;
@@ -352,6 +353,7 @@ mod types;
 pub use decode::{DecodeOptions, DecodeScratch, Decoder, SampleMut};
 pub use encode::{EndCorrection, EndState};
 pub use error::Error;
+pub use limits::LimitCorrection;
 pub use model::Dmp;
 pub use settings::{Centres, FitMethod, FitSettings, Phase, RowScale, Settings, TimeScale};
 pub use types::{Demo, Primitive, Trajectory, Weights};

@@ -53,6 +53,13 @@ pub struct PlanSettings {
     pub end_position_tolerance: f64,
     /// Largest |qd(T)| accepted (rad/s, > 0). Default 1e-3.
     pub end_velocity_tolerance: f64,
+    /// Largest excursion of the predicted path beyond a joint's position limits that the planner
+    /// corrects (rad, >= 0; 0 disables): the weights of that joint are changed by the smallest
+    /// amount that pulls the path back inside (with a 1 mrad guard) and keeps the end state
+    /// ([`tomp_dmp3::Dmp::keep_within_limits`]); larger excursions are
+    /// [`PlanError::JointLimit`]. Default 0.05.
+    #[serde(default = "max_correction")]
+    pub max_limit_correction: f64,
     /// What the time scaling aims for. Default [`TimeScaling::Prolong`] (the paper's rule).
     #[serde(default)]
     pub time_scaling: TimeScaling,
@@ -73,6 +80,13 @@ fn one() -> f64 {
 fn min_scaling() -> f64 {
     0.8
 }
+
+fn max_correction() -> f64 {
+    0.05
+}
+
+/// Guard inside the joint limits used by the path correction (rad).
+const LIMIT_GUARD: f64 = 1e-3;
 
 /// The time-scaling rule of [`Planner::plan`]. Time scaling `t -> s t` keeps the path and scales
 /// the inertial and Coriolis torques by `1/s^2`; gravity does not scale and friction follows the
@@ -103,6 +117,7 @@ impl Default for PlanSettings {
             novelty_is_error: false,
             end_position_tolerance: 1e-4,
             end_velocity_tolerance: 1e-3,
+            max_limit_correction: 0.05,
             time_scaling: TimeScaling::Prolong,
             target_utilization: 1.0,
             min_time_scaling: 0.8,
@@ -139,6 +154,9 @@ impl PlanSettings {
         }
         if !(self.target_utilization > 0.0 && self.target_utilization <= 1.0 + self.torque_margin) {
             return bad("target_utilization", "must be in (0, 1 + torque_margin]");
+        }
+        if !(self.max_limit_correction.is_finite() && self.max_limit_correction >= 0.0) {
+            return bad("max_limit_correction", "must be finite and >= 0");
         }
         if !(self.min_time_scaling > 0.0 && self.min_time_scaling <= 1.0) {
             return bad("min_time_scaling", "must be in (0, 1]");
@@ -336,6 +354,9 @@ pub struct PlanOutput {
     pub end_position_error: f64,
     /// max_j |qd_j(T)| (rad/s).
     pub end_velocity: f64,
+    /// Largest excursion beyond a joint limit that was corrected in the predicted path (rad; 0:
+    /// none, see [`PlanSettings::max_limit_correction`]).
+    pub limit_correction: f64,
     /// Novelty in [0, 1] (NaN with [`NoveltyMode::Off`]).
     pub novelty: f64,
     /// Predictive standard deviation of the duration (s), with [`NoveltyMode::Variance`].
@@ -557,6 +578,7 @@ impl Planner {
             peak_velocity_utilization: f64::NAN,
             end_position_error: f64::NAN,
             end_velocity: f64::NAN,
+            limit_correction: 0.0,
             novelty: f64::NAN,
             duration_std: None,
             warnings: Warnings::default(),
@@ -625,6 +647,31 @@ impl Planner {
 
     /// Full RNEA (friction included) at every sample of `s.dec` into `tau`; returns
     /// (peak torque utilisation, its joint, peak velocity utilisation).
+    /// The first decoded sample outside the joint limits, as the error to return.
+    fn position_violation(&self, s: &PlanScratch) -> Option<PlanError> {
+        let d = self.model.dof;
+        let k = s.dec.times.len();
+        let mut worst: Option<(f64, usize, f64)> = None;
+        for i in 0..k {
+            for j in 0..d {
+                let v = s.dec.q[i * d + j];
+                let (lo, hi) = (self.robot.lower[j], self.robot.upper[j]);
+                let ex = (lo - v).max(v - hi);
+                if ex > 1e-9 && worst.is_none_or(|w| ex > w.0) {
+                    worst = Some((ex, j, v));
+                }
+            }
+        }
+        worst.map(|(_, j, v)| PlanError::JointLimit {
+            what: "trajectory",
+            joint: j,
+            name: self.robot.joint_names[j].clone(),
+            value: v,
+            lower: self.robot.lower[j],
+            upper: self.robot.upper[j],
+        })
+    }
+
     fn full_check(&self, s: &mut PlanScratch, tau: &mut Vec<f64>) -> (f64, usize, f64) {
         let d = self.model.dof;
         let k = s.dec.times.len();
@@ -774,8 +821,36 @@ impl Planner {
         s.full.set_payload(&payload)?;
         s.rigid.set_payload(&payload)?;
 
-        // Decode at tau = 1, full check.
+        // Decode at tau = 1; a path slightly over a joint limit is pulled back by the smallest
+        // weight change (end state kept), a larger excursion is refused.
         self.decode(&out.primitive, 1.0, s)?;
+        out.limit_correction = 0.0;
+        if let Some(e) = self.position_violation(s) {
+            let excursion = match &e {
+                PlanError::JointLimit {
+                    value,
+                    lower,
+                    upper,
+                    ..
+                } => (lower - value).max(value - upper),
+                _ => f64::INFINITY,
+            };
+            if excursion > st.max_limit_correction {
+                return Err(e);
+            }
+            let r = self.dmp.keep_within_limits(
+                &mut out.primitive,
+                &self.robot.lower,
+                &self.robot.upper,
+                LIMIT_GUARD,
+                12,
+            )?;
+            out.limit_correction = r.max_excursion.max(excursion);
+            self.decode(&out.primitive, 1.0, s)?;
+            if let Some(e) = self.position_violation(s) {
+                return Err(e);
+            }
+        }
         let allowed = 1.0 + st.torque_margin;
         let (mut peak, mut joint, mut vpeak) = self.full_check(s, &mut out.trajectory.tau);
         let mut scale = 1.0;
@@ -845,24 +920,12 @@ impl Planner {
             scale = f;
         }
 
-        // Position limits along the path (time scaling does not change the path).
-        let k = s.dec.times.len();
-        for i in 0..k {
-            for j in 0..d {
-                let v = s.dec.q[i * d + j];
-                let (lo, hi) = (self.robot.lower[j], self.robot.upper[j]);
-                if v < lo - 1e-9 || v > hi + 1e-9 {
-                    return Err(PlanError::JointLimit {
-                        what: "trajectory",
-                        joint: j,
-                        name: self.robot.joint_names[j].clone(),
-                        value: v,
-                        lower: lo,
-                        upper: hi,
-                    });
-                }
-            }
+        // Position limits along the path (checked again: time scaling does not change the path,
+        // but the samples move).
+        if let Some(e) = self.position_violation(s) {
+            return Err(e);
         }
+        let k = s.dec.times.len();
         // End state.
         let last = (k - 1) * d;
         let (mut pe, mut ve, mut wj) = (0.0f64, 0.0f64, 0usize);
