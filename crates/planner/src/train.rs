@@ -605,19 +605,33 @@ pub fn train(
 
     let m = settings.num_inducing.min(n);
     let t2 = Instant::now();
-    let gp = SparseGp::fit(
-        &gp_samples,
-        &hyper,
-        &SparseSettings {
-            num_inducing: m,
-            inducing: InducingSelection::Random {
-                seed: settings.seed,
+    // sgpr raises the jitter of K_mm itself when that factorisation fails; B = I + L^-1 S L^-T /
+    // s_n^2 can still lose definiteness in rounding when K_mm is nearly singular (near-duplicate
+    // inducing inputs, as the tilted poses of scenario 4.2 give) and the noise is small, so the
+    // whole fit is retried with a 100x larger jitter, up to 1e-2 (the report says which was used).
+    let mut jitter = settings.jitter;
+    let gp = loop {
+        let fit = SparseGp::fit(
+            &gp_samples,
+            &hyper,
+            &SparseSettings {
+                num_inducing: m,
+                inducing: InducingSelection::Random {
+                    seed: settings.seed,
+                },
+                jitter,
+                max_jitter: jitter.max(1e-2),
+                keep_variance: settings.keep_variance,
+                ..SparseSettings::default()
             },
-            jitter: settings.jitter,
-            keep_variance: settings.keep_variance,
-            ..SparseSettings::default()
-        },
-    )?;
+        );
+        match fit {
+            Err(tomp_sgpr::SgprError::NotPositiveDefinite { .. }) if jitter * 100.0 <= 1e-2 => {
+                jitter *= 100.0;
+            }
+            other => break other?,
+        }
+    };
     let fit_seconds = t2.elapsed().as_secs_f64();
 
     // Training ranges.
