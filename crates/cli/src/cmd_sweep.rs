@@ -22,7 +22,8 @@ use std::path::PathBuf;
 use std::time::Instant;
 use tomp_active::Method;
 use tomp_planner::dataset::Dataset;
-use tomp_planner::{HyperparameterChoice, Planner, TrainSettings, train};
+use tomp_planner::{HyperparameterChoice, Planner, TrainReport, TrainSettings, train};
+use tomp_sgpr::Hyperparameters;
 
 /// `tomp sweep`.
 #[derive(clap::Args, Debug, Clone)]
@@ -61,6 +62,17 @@ pub struct SweepArgs {
     /// A model already trained on the full dataset with the same settings (skips that training).
     #[arg(long)]
     pub full_model: Option<PathBuf>,
+    /// Use the hyperparameters of this training report (`tomp train` writes MODEL.report.json)
+    /// for every model of the sweep instead of fitting them per model: the models then differ
+    /// only in their training data (and the sweep runs several times faster).
+    #[arg(long)]
+    pub hyper_from: Option<PathBuf>,
+    /// Random records of the per-model hyperparameter fit (without `--hyper-from`).
+    #[arg(long, default_value_t = 2000)]
+    pub hyper_subset: usize,
+    /// Inducing points of the per-model hyperparameter fit.
+    #[arg(long, default_value_t = 2000)]
+    pub hyper_inducing: usize,
     /// No progress bar.
     #[arg(long)]
     pub quiet: bool,
@@ -113,19 +125,21 @@ fn method_of(s: &str) -> Result<Method> {
     })
 }
 
-fn settings_for(n: usize, inducing: usize) -> TrainSettings {
+fn settings_for(n: usize, a: &SweepArgs, fixed: Option<&Hyperparameters>) -> TrainSettings {
     let mut s = TrainSettings {
-        num_inducing: inducing.min(n),
+        num_inducing: a.inducing.min(n),
         ..TrainSettings::default()
     };
-    if let HyperparameterChoice::Optimize {
+    if let Some(h) = fixed {
+        s.hyper = HyperparameterChoice::Fixed(h.clone());
+    } else if let HyperparameterChoice::Optimize {
         subset,
         num_inducing,
         ..
     } = &mut s.hyper
     {
-        *subset = (*subset).min(n);
-        *num_inducing = (*num_inducing).min(*subset);
+        *subset = a.hyper_subset.min(n);
+        *num_inducing = a.hyper_inducing.min(*subset);
     }
     s
 }
@@ -171,6 +185,16 @@ pub fn run(a: &SweepArgs) -> Result<()> {
             sizes.get(1).unwrap_or(&0)
         );
     }
+    let fixed: Option<Hyperparameters> = match &a.hyper_from {
+        Some(p) => {
+            let text =
+                std::fs::read_to_string(p).with_context(|| format!("reading {}", p.display()))?;
+            let r: TrainReport = serde_json::from_str(&text)
+                .with_context(|| format!("{}: not a training report", p.display()))?;
+            Some(r.hyperparameters)
+        }
+        None => None,
+    };
     let queries = cmd_eval::test_queries(&l, a.test_queries, a.seed)?;
     let refs = cmd_eval::references(&l, &queries, a.seed, Some(&a.reference), a.quiet)?;
 
@@ -235,7 +259,7 @@ pub fn run(a: &SweepArgs) -> Result<()> {
                         &ds,
                         robot.clone(),
                         &ds.meta.scenario,
-                        &settings_for(ds.solved().count(), a.inducing),
+                        &settings_for(ds.solved().count(), a, fixed.as_ref()),
                     )?;
                     (Planner::from_trained(m)?, ds.solved().count())
                 }
@@ -277,7 +301,7 @@ pub fn run(a: &SweepArgs) -> Result<()> {
                 &sub,
                 robot.clone(),
                 &ds.meta.scenario,
-                &settings_for(n, a.inducing),
+                &settings_for(n, a, fixed.as_ref()),
             )?;
             (Planner::from_trained(m)?, n)
         };
