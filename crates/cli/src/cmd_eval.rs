@@ -66,10 +66,10 @@ pub struct EvalArgs {
     /// Active-learning sweep JSON written by `tomp sweep`, copied into the output.
     #[arg(long)]
     pub sweep: Option<PathBuf>,
-    /// Single-precision GP weights in the shipped planner (the mean's m x k product reads half
-    /// the bytes; the deviation from f64 is reported).
+    /// Double-precision GP weights in the shipped planner (the default reads f32 copies); the
+    /// deviation of the default from f64 is printed.
     #[arg(long)]
-    pub f32_weights: bool,
+    pub f64_weights: bool,
     /// No progress bar.
     #[arg(long)]
     pub quiet: bool,
@@ -1280,12 +1280,13 @@ pub fn run(a: &EvalArgs) -> Result<()> {
     let l = pipeline::load(&a.scenario)?;
     let load = |p: &Path| Planner::load(p).with_context(|| format!("loading {}", p.display()));
     let mut planner = load(&a.model)?;
-    if a.f32_weights {
-        let mut m = planner.model().clone();
-        m.gp.set_single_precision_weights(true);
-        let exact = Planner::from_trained(planner.model().clone())?;
-        planner = Planner::from_trained(m)?;
-        // Deviation of the f32 planner from the f64 one on the test queries (durations).
+    if a.f64_weights {
+        let exact =
+            Planner::from_trained(planner.model().clone())?.with_settings(PlanSettings {
+                single_precision_weights: false,
+                ..planner.settings().clone()
+            })?;
+        // Deviation of the default (f32) planner from the f64 one on the test queries.
         let qs = test_queries(&l, a.test_queries.min(200), a.seed)?;
         let d = l.model.nv;
         let mut dev: f64 = 0.0;
@@ -1295,9 +1296,10 @@ pub fn run(a: &EvalArgs) -> Result<()> {
             }
         }
         eprintln!(
-            "f32 weights: largest relative duration change against f64 over {} queries {dev:.2e}",
+            "f64 weights: largest relative duration change of the f32 default over {} queries {dev:.2e}",
             qs.len()
         );
+        planner = exact;
     }
     let nominal = a.nominal_model.as_deref().map(load).transpose()?;
     let o = EvalOptions {

@@ -282,6 +282,28 @@ fn scaling_to_the_limit_gives_back_the_backoff_and_stays_within_the_margin() {
 }
 
 #[test]
+fn single_precision_weights_change_plans_by_less_than_the_scaling_tolerance() {
+    let (model, _) = trained();
+    let f32 = Planner::from_trained(model.clone()).unwrap();
+    assert!(f32.settings().single_precision_weights);
+    let f64 = Planner::from_trained(model.clone())
+        .unwrap()
+        .with_settings(PlanSettings {
+            single_precision_weights: false,
+            ..PlanSettings::default()
+        })
+        .unwrap();
+    let mut worst: f64 = 0.0;
+    for q in &queries(30, 11) {
+        let (a, b) = (f32.plan(q).unwrap(), f64.plan(q).unwrap());
+        check_trajectory(q, &a, 1.05);
+        worst = worst.max(((a.duration - b.duration) / b.duration).abs());
+        assert!((a.peak_torque_utilization - b.peak_torque_utilization).abs() < 5e-3);
+    }
+    assert!(worst < 1e-3, "durations differ by {worst}");
+}
+
+#[test]
 fn time_scaling_slows_the_same_path() {
     // Limits scaled down so that every plan must be prolonged; the path stays the same.
     let (model, _) = trained();
