@@ -23,8 +23,10 @@ pub struct TrainArgs {
     /// Random records used to fit the hyperparameters.
     #[arg(long, default_value_t = 2000)]
     pub hyper_subset: usize,
-    /// Inducing points of the hyperparameter objective.
-    #[arg(long, default_value_t = 300)]
+    /// Inducing points of the hyperparameter objective (= the subset: the bound is then exact on
+    /// it; with 300 the fit explained the residual as noise, 0.036 against 0.0087 of the output
+    /// variance on the 4.1 data, and the model over-smoothed).
+    #[arg(long, default_value_t = 2000)]
     pub hyper_inducing: usize,
     /// L-BFGS iterations of the hyperparameter fit.
     #[arg(long, default_value_t = 50)]

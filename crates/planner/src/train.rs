@@ -234,7 +234,10 @@ impl Default for TrainSettings {
             hyper: HyperparameterChoice::Optimize {
                 init: Hyperparameters::isotropic(1, 1.5, 1.0, 1e-3),
                 subset: 2000,
-                num_inducing: 300,
+                // As many as the subset: Titsias' bound is then exact on the subset. With 300 the
+                // bound explained the residual as noise (0.036 against 0.0087 of the standardised
+                // output variance on the 4.1 data) and the final model over-smoothed.
+                num_inducing: 2000,
                 iterations: 50,
                 seed: 0,
             },
