@@ -300,37 +300,55 @@ fn plot_sweep(s: &Sweep, dir: &Path) -> Result<PathBuf> {
             points: false,
         }
     };
-    let mut sub = vec![];
-    let mut vio = vec![];
+    let (mut sub_mean, mut sub_max, mut vio_mean, mut vio_max) = (vec![], vec![], vec![], vec![]);
     for (k, m) in ["mi", "entropy", "random"].iter().enumerate() {
-        sub.push(curve(m, k, &|e| e.prolong.subopt_pct.mean, false));
-        sub.push(curve(m, k, &|e| e.prolong.subopt_pct.max, true));
-        vio.push(curve(m, k, &|e| e.raw.torque_violation_pct.mean, false));
-        vio.push(curve(m, k, &|e| e.raw.torque_violation_pct.max, true));
+        sub_mean.push(curve(m, k, &|e| e.prolong.subopt_pct.mean, false));
+        sub_max.push(curve(m, k, &|e| e.prolong.subopt_pct.max, true));
+        vio_mean.push(curve(m, k, &|e| e.raw.torque_violation_pct.mean, false));
+        vio_max.push(curve(m, k, &|e| e.raw.torque_violation_pct.max, true));
     }
-    let mut h1 = vec![];
-    let mut h2 = vec![];
-    if let Some(f) = full {
-        h1.push((1.05 * f.prolong.subopt_pct.mean, "full mean x 1.05".into()));
-        h1.push((1.05 * f.prolong.subopt_pct.max, "full max x 1.05".into()));
-        h2.push((f.raw.torque_violation_pct.mean, "full mean".into()));
-        h2.push((f.raw.torque_violation_pct.max, "full max".into()));
-    }
+    let line = |v: f64, l: &str| vec![(v, l.to_string())];
+    let (h1, h2, h3, h4) = match full {
+        Some(f) => (
+            line(1.05 * f.prolong.subopt_pct.mean, "full enumeration x 1.05"),
+            line(1.05 * f.prolong.subopt_pct.max, "full enumeration x 1.05"),
+            line(f.raw.torque_violation_pct.mean, "full enumeration"),
+            line(f.raw.torque_violation_pct.max, "full enumeration"),
+        ),
+        None => (vec![], vec![], vec![], vec![]),
+    };
+    let panel = |title: &str, y: &str, curves: Vec<Curve>, hlines| Panel {
+        title: title.into(),
+        x_label: "samples per box".into(),
+        y_label: y.into(),
+        curves,
+        hlines,
+    };
     let panels = [
-        Panel {
-            title: "shipped plan: duration sub-optimality".into(),
-            x_label: "samples per box".into(),
-            y_label: "sub-optimality (%)".into(),
-            curves: sub,
-            hlines: h1,
-        },
-        Panel {
-            title: "raw prediction: peak torque violation".into(),
-            x_label: "samples per box".into(),
-            y_label: "violation (%)".into(),
-            curves: vio,
-            hlines: h2,
-        },
+        panel(
+            "shipped plan: mean duration sub-optimality",
+            "sub-optimality (%)",
+            sub_mean,
+            h1,
+        ),
+        panel(
+            "shipped plan: max duration sub-optimality",
+            "sub-optimality (%)",
+            sub_max,
+            h2,
+        ),
+        panel(
+            "raw prediction: mean peak torque violation",
+            "violation (%)",
+            vio_mean,
+            h3,
+        ),
+        panel(
+            "raw prediction: max peak torque violation",
+            "violation (%)",
+            vio_max,
+            h4,
+        ),
     ];
     let stem = dir.join("fig2_active_learning");
     write_panels(
@@ -344,7 +362,7 @@ fn plot_sweep(s: &Sweep, dir: &Path) -> Result<PathBuf> {
         ),
         &panels,
         2,
-        (1500, 560),
+        (1500, 1000),
     )?;
     Ok(stem.with_extension("png"))
 }
