@@ -25,6 +25,7 @@ use std::time::Instant;
 use tomp_dynamics::Data;
 use tomp_dynamics::ik::{OpwParameters, opw_inverse_with};
 use tomp_optimal::{RobotDynamics, Status, Workspace};
+use tomp_planner::clock::thread_cpu_time;
 use tomp_planner::{PlanInput, PlanOutput, PlanSettings, Planner, TimeScaling};
 
 /// `tomp eval`.
@@ -181,6 +182,9 @@ pub struct QueryResult {
     /// Novelty of the query.
     #[serde(deserialize_with = "f64_or_nan")]
     pub novelty: f64,
+    /// The shipped plan raised a warning or was refused.
+    #[serde(default)]
+    pub flagged: bool,
     /// Plan scaled to the torque limit both ways ([`TimeScaling::ToLimit`]): duration (s), NaN
     /// when refused.
     #[serde(default = "nan", deserialize_with = "f64_or_nan")]
@@ -790,6 +794,7 @@ pub fn plan_references(planner: &Planner, refs: &[Reference]) -> Result<Vec<Quer
             plan_peak_utilization: f64::NAN,
             time_scaling: f64::NAN,
             novelty: f64::NAN,
+            flagged: shipped.is_err(),
             plan_us: f64::NAN,
             ruckig_duration: f64::NAN,
             ruckig_peak_utilization: f64::NAN,
@@ -806,6 +811,7 @@ pub fn plan_references(planner: &Planner, refs: &[Reference]) -> Result<Vec<Quer
                 q.plan_peak_utilization = out.peak_torque_utilization;
                 q.time_scaling = out.time_scaling;
                 q.novelty = out.novelty;
+                q.flagged = !out.warnings.is_empty();
             }
             Err(e) => q.error = Some(e.to_string()),
         }
@@ -824,26 +830,6 @@ pub fn plan_references(planner: &Planner, refs: &[Reference]) -> Result<Vec<Quer
         }
     }
     Ok(results)
-}
-
-/// Thread CPU time (s), Linux `CLOCK_THREAD_CPUTIME_ID` (NaN if the call fails).
-fn thread_cpu_time() -> f64 {
-    #[repr(C)]
-    struct Timespec {
-        sec: i64,
-        nsec: i64,
-    }
-    unsafe extern "C" {
-        fn clock_gettime(clk: i32, ts: *mut Timespec) -> i32;
-    }
-    let mut ts = Timespec { sec: 0, nsec: 0 };
-    // SAFETY: clock_gettime writes one timespec into the valid pointer; clock id 3 is
-    // CLOCK_THREAD_CPUTIME_ID on Linux.
-    let rc = unsafe { clock_gettime(3, &mut ts) };
-    if rc != 0 {
-        return f64::NAN;
-    }
-    ts.sec as f64 + ts.nsec as f64 * 1e-9
 }
 
 /// Flagged by the planner: a warning or a refusal.
@@ -888,29 +874,20 @@ pub fn evaluate(
     } else {
         "no_intervention"
     };
+    type Pick = fn(&QueryResult) -> f64;
+    let mut variants: Vec<(&str, Pick, Pick)> = Vec::new();
     if !(nominal.is_some() && raw_name == "no_intervention") {
-        rows.push(row_of(
-            raw_name,
-            &results,
-            margin,
-            &|r| r.raw_duration,
-            &|r| r.raw_peak_utilization,
-        ));
+        variants.push((raw_name, |r| r.raw_duration, |r| r.raw_peak_utilization));
     }
-    rows.push(row_of(
-        "prolong",
-        &results,
-        margin,
-        &|r| r.plan_duration,
-        &|r| r.plan_peak_utilization,
-    ));
-    rows.push(row_of(
+    variants.push(("prolong", |r| r.plan_duration, |r| r.plan_peak_utilization));
+    variants.push((
         "scale_to_limit",
-        &results,
-        margin,
-        &|r| r.limit_duration,
-        &|r| r.limit_peak_utilization,
+        |r| r.limit_duration,
+        |r| r.limit_peak_utilization,
     ));
+    for (name, dur, util) in variants {
+        rows.push(row_of(name, &results, margin, &dur, &util));
+    }
 
     // Ruckig baseline, tuned on the test queries as the paper did.
     let ruckig_report = if o.ruckig {
@@ -1166,13 +1143,7 @@ fn outside(
         });
     }
     let pct = |v: &[bool]| 100.0 * v.iter().filter(|b| **b).count() as f64 / v.len().max(1) as f64;
-    let in_box: Vec<bool> = results
-        .iter()
-        .map(|r| {
-            let p = planner.plan(&input_of(&r.x, d));
-            flagged(&p)
-        })
-        .collect();
+    let in_box: Vec<bool> = results.iter().map(|r| r.flagged).collect();
     let sub = |only_unflagged: bool| {
         let v: Vec<f64> = out
             .iter()

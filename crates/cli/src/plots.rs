@@ -180,11 +180,32 @@ where
     Ok(())
 }
 
-/// Writes `stem.svg` and `stem.png` with the panels laid out in `cols` columns.
-pub fn write_panels(
+/// What one figure holds: line/point panels or box-plot panels.
+enum Figure<'a> {
+    Lines(&'a [Panel]),
+    Boxes(&'a [BoxPanel]),
+}
+
+fn draw<DB: DrawingBackend>(
+    root: DrawingArea<DB, Shift>,
+    title: &str,
+    fig: &Figure<'_>,
+    cols: usize,
+) -> Result<()>
+where
+    DB::ErrorType: 'static,
+{
+    match fig {
+        Figure::Lines(p) => draw_panels(root, title, p, cols),
+        Figure::Boxes(p) => draw_boxes(root, title, p, cols),
+    }
+}
+
+/// Writes `stem.svg` and `stem.png` of one figure, creating the folder.
+fn write_figure(
     stem: &Path,
     title: &str,
-    panels: &[Panel],
+    fig: Figure<'_>,
     cols: usize,
     size: (u32, u32),
 ) -> Result<()> {
@@ -194,19 +215,30 @@ pub fn write_panels(
     }
     let svg = stem.with_extension("svg");
     let png = stem.with_extension("png");
-    draw_panels(
+    draw(
         SVGBackend::new(&svg, size).into_drawing_area(),
         title,
-        panels,
+        &fig,
         cols,
     )?;
-    draw_panels(
+    draw(
         BitMapBackend::new(&png, size).into_drawing_area(),
         title,
-        panels,
+        &fig,
         cols,
     )?;
     Ok(())
+}
+
+/// Writes `stem.svg` and `stem.png` with the panels laid out in `cols` columns.
+pub fn write_panels(
+    stem: &Path,
+    title: &str,
+    panels: &[Panel],
+    cols: usize,
+    size: (u32, u32),
+) -> Result<()> {
+    write_figure(stem, title, Figure::Lines(panels), cols, size)
 }
 
 /// A box-plot panel: for every group (e.g. a payload) one box per series (e.g. a planner).
@@ -423,25 +455,7 @@ pub fn write_boxes(
     cols: usize,
     size: (u32, u32),
 ) -> Result<()> {
-    register_font();
-    if let Some(d) = stem.parent() {
-        std::fs::create_dir_all(d)?;
-    }
-    let svg = stem.with_extension("svg");
-    let png = stem.with_extension("png");
-    draw_boxes(
-        SVGBackend::new(&svg, size).into_drawing_area(),
-        title,
-        panels,
-        cols,
-    )?;
-    draw_boxes(
-        BitMapBackend::new(&png, size).into_drawing_area(),
-        title,
-        panels,
-        cols,
-    )?;
-    Ok(())
+    write_figure(stem, title, Figure::Boxes(panels), cols, size)
 }
 
 #[cfg(test)]

@@ -25,6 +25,7 @@ use rand::{Rng, SeedableRng};
 use rand_chacha::ChaCha8Rng;
 use std::hint::black_box;
 use std::path::PathBuf;
+use tomp_planner::clock::thread_cpu_time;
 use tomp_planner::dataset::{DATASET_VERSION, Dataset, DatasetMeta, Record, status};
 use tomp_planner::{
     HyperparameterChoice, OutputCompression, PlanInput, PlanSettings, Planner, RobotSpec,
@@ -242,24 +243,6 @@ fn queries(n: usize) -> Vec<PlanInput> {
             }
         })
         .collect()
-}
-
-/// Thread CPU time (Linux `CLOCK_THREAD_CPUTIME_ID`), s: on this shared, loaded machine wall
-/// time includes time spent descheduled.
-fn thread_cpu_time() -> f64 {
-    #[repr(C)]
-    struct Timespec {
-        sec: i64,
-        nsec: i64,
-    }
-    unsafe extern "C" {
-        fn clock_gettime(clk: i32, ts: *mut Timespec) -> i32;
-    }
-    let mut ts = Timespec { sec: 0, nsec: 0 };
-    // SAFETY: clock_gettime writes one timespec; CLOCK_THREAD_CPUTIME_ID = 3 on Linux.
-    let rc = unsafe { clock_gettime(3, &mut ts) };
-    assert_eq!(rc, 0, "clock_gettime failed");
-    ts.sec as f64 + ts.nsec as f64 * 1e-9
 }
 
 fn percentile(v: &mut [f64], p: f64) -> f64 {

@@ -119,6 +119,7 @@
 #![deny(missing_docs)]
 #![allow(clippy::needless_range_loop)]
 
+pub mod clock;
 pub mod dataset;
 mod error;
 pub mod file;

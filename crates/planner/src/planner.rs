@@ -731,7 +731,9 @@ impl Planner {
 
     /// Plans into caller-owned buffers. With a scratch from [`Planner::scratch`] and an output
     /// from [`Planner::output`] (sized for the longest expected trajectory) it allocates nothing
-    /// (tested with a counting allocator); other buffers grow once on first use.
+    /// (tested with a counting allocator); other buffers grow once on first use. The exception
+    /// is the rare plan whose path is pulled back inside a joint limit: that correction solves
+    /// small dense systems it allocates (or the error path, which formats its message).
     ///
     /// Pipeline: input checks -> GP mean (eq. 4) -> primitive with the query's start and goal ->
     /// terminal correction -> decode at the control rate -> full RNEA at every sample -> if the
