@@ -237,8 +237,8 @@ impl Core {
     /// the product for its half); the halves' sums are added at the end.
     fn mean_split(&self, x: &[f64], s: &mut PredictScratch, out: &mut [f64]) {
         self.scale_query(x, &mut s.u);
-        // Multiple of 4 so both halves use the 4-row loop fully.
-        let h = (self.m / 2) & !3;
+        // Multiple of 8 so both halves use the 8-row loop fully.
+        let h = (self.m / 2) & !7;
         let PredictScratch { u, k, out2, .. } = s;
         let (k_lo, k_hi) = k.split_at_mut(h);
         let u: &[f64] = u;
@@ -400,15 +400,18 @@ impl Core {
 /// precision (accumulation is always f64).
 #[inline(always)]
 fn combine_rows<T: Copy + Into<f64>>(alpha: &[T], k: &[f64], p: usize, out: &mut [f64]) {
-    let rows4 = alpha.chunks_exact(4 * p);
-    let tail = rows4.remainder();
-    for (r, kk) in rows4.zip(k.chunks_exact(4)) {
-        let (r0, rest) = r.split_at(p);
-        let (r1, rest) = rest.split_at(p);
-        let (r2, r3) = rest.split_at(p);
-        let (k0, k1, k2, k3) = (kk[0], kk[1], kk[2], kk[3]);
-        for ((((o, a0), a1), a2), a3) in out.iter_mut().zip(r0).zip(r1).zip(r2).zip(r3) {
-            *o += (k0 * (*a0).into() + k1 * (*a1).into()) + (k2 * (*a2).into() + k3 * (*a3).into());
+    // Eight rows per pass, so `out` is loaded and stored once per eight weight rows.
+    let rows8 = alpha.chunks_exact(8 * p);
+    let tail = rows8.remainder();
+    for (r, c) in rows8.zip(k.chunks_exact(8)) {
+        let row = |i: usize| &r[i * p..(i + 1) * p];
+        let (r0, r1, r2, r3) = (row(0), row(1), row(2), row(3));
+        let (r4, r5, r6, r7) = (row(4), row(5), row(6), row(7));
+        for j in 0..p {
+            let w = |r: &[T]| -> f64 { r[j].into() };
+            let lo = c[1].mul_add(w(r1), c[0] * w(r0)) + c[3].mul_add(w(r3), c[2] * w(r2));
+            let hi = c[5].mul_add(w(r5), c[4] * w(r4)) + c[7].mul_add(w(r7), c[6] * w(r6));
+            out[j] += lo + hi;
         }
     }
     let done = k.len() - tail.len() / p;
@@ -427,22 +430,27 @@ fn combine_rows_avx2_f64(alpha: &[f64], k: &[f64], p: usize, out: &mut [f64]) {
     combine_rows(alpha, k, p, out)
 }
 
-/// Single-precision weights: the four-row partial sum `sum_{r<4} k_r alpha_r` is formed in f32
-/// (8 lanes per AVX2 register instead of 4, one conversion per four weights) and added to the
-/// f64 accumulator `out`. Error per output at most about `6 * 2^-24 sum_a |k_a alpha_aj|` (weight,
-/// kernel value, product and three additions rounded in f32), measured in the crate's tests
-/// and `examples/paper_scale.rs`.
+/// Single-precision weights: the eight-row partial sum `sum_{r<8} k_r alpha_r` is formed in f32
+/// (8 lanes per AVX2 register instead of 4, one conversion per eight weights) and added to the
+/// f64 accumulator `out`. Error per output at most about `7 * 2^-24 sum_a |k_a alpha_aj|` (weight
+/// and kernel value rounded, then at most five roundings of the fused products and three
+/// additions in f32), measured in the crate's tests and `examples/paper_scale.rs`.
 #[inline(always)]
 fn combine_rows_f32(alpha: &[f32], k: &[f64], p: usize, out: &mut [f64]) {
-    let rows4 = alpha.chunks_exact(4 * p);
-    let tail = rows4.remainder();
-    for (r, kk) in rows4.zip(k.chunks_exact(4)) {
-        let (r0, rest) = r.split_at(p);
-        let (r1, rest) = rest.split_at(p);
-        let (r2, r3) = rest.split_at(p);
-        let (k0, k1, k2, k3) = (kk[0] as f32, kk[1] as f32, kk[2] as f32, kk[3] as f32);
-        for ((((o, a0), a1), a2), a3) in out.iter_mut().zip(r0).zip(r1).zip(r2).zip(r3) {
-            *o += f64::from((k0 * a0 + k1 * a1) + (k2 * a2 + k3 * a3));
+    // Eight rows per pass: the weights stream once from memory (the bound at m = 8,500,
+    // 181 outputs: 6.2 MB, more than the 4 MB L2), and `out` is loaded and stored once per
+    // eight rows instead of once per four (0.304 -> 0.266 ms at the paper's shape, BENCHMARKS.md).
+    let rows8 = alpha.chunks_exact(8 * p);
+    let tail = rows8.remainder();
+    for (r, kk) in rows8.zip(k.chunks_exact(8)) {
+        let row = |i: usize| &r[i * p..(i + 1) * p];
+        let (r0, r1, r2, r3) = (row(0), row(1), row(2), row(3));
+        let (r4, r5, r6, r7) = (row(4), row(5), row(6), row(7));
+        let c: [f32; 8] = std::array::from_fn(|i| kk[i] as f32);
+        for j in 0..p {
+            let lo = c[1].mul_add(r1[j], c[0] * r0[j]) + c[3].mul_add(r3[j], c[2] * r2[j]);
+            let hi = c[5].mul_add(r5[j], c[4] * r4[j]) + c[7].mul_add(r7[j], c[6] * r6[j]);
+            out[j] += f64::from(lo + hi);
         }
     }
     let done = k.len() - tail.len() / p;
@@ -505,7 +513,7 @@ fn sq_dist_exp_body(basis_t: &[f64], m: usize, first: usize, u: &[f64], k: &mut 
         }
     }
     for r in k.iter_mut() {
-        *r = (-*r).exp();
+        *r = crate::kernel::exp_neg(*r);
     }
 }
 
