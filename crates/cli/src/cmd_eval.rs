@@ -185,6 +185,12 @@ pub struct QueryResult {
     /// The shipped plan raised a warning or was refused.
     #[serde(default)]
     pub flagged: bool,
+    /// Shipped plan: excursion beyond a joint limit corrected in the predicted path (rad).
+    #[serde(default = "nan", deserialize_with = "f64_or_nan")]
+    pub limit_correction: f64,
+    /// Shipped plan: relative speed overshoot removed from the predicted path.
+    #[serde(default = "nan", deserialize_with = "f64_or_nan")]
+    pub speed_correction: f64,
     /// Plan scaled to the torque limit both ways ([`TimeScaling::ToLimit`]): duration (s), NaN
     /// when refused.
     #[serde(default = "nan", deserialize_with = "f64_or_nan")]
@@ -789,6 +795,8 @@ pub fn plan_references(planner: &Planner, refs: &[Reference]) -> Result<Vec<Quer
             nominal_raw_peak_utilization: f64::NAN,
             limit_duration: f64::NAN,
             limit_peak_utilization: f64::NAN,
+            limit_correction: f64::NAN,
+            speed_correction: f64::NAN,
             plan_cpu_us: f64::NAN,
             plan_duration: f64::NAN,
             plan_peak_utilization: f64::NAN,
@@ -810,6 +818,8 @@ pub fn plan_references(planner: &Planner, refs: &[Reference]) -> Result<Vec<Quer
                 q.plan_duration = out.duration;
                 q.plan_peak_utilization = out.peak_torque_utilization;
                 q.time_scaling = out.time_scaling;
+                q.limit_correction = out.limit_correction;
+                q.speed_correction = out.speed_correction;
                 q.novelty = out.novelty;
                 q.flagged = !out.warnings.is_empty();
             }

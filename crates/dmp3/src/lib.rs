@@ -353,7 +353,7 @@ mod types;
 pub use decode::{DecodeOptions, DecodeScratch, Decoder, SampleMut};
 pub use encode::{EndCorrection, EndState};
 pub use error::Error;
-pub use limits::LimitCorrection;
+pub use limits::{CorrectionMetric, LimitCorrection, LimitScratch, PathLimits};
 pub use model::Dmp;
 pub use settings::{Centres, FitMethod, FitSettings, Phase, RowScale, Settings, TimeScale};
 pub use types::{Demo, Primitive, Trajectory, Weights};

@@ -1,19 +1,27 @@
-//! Keeping a primitive's path inside joint limits by the smallest change of its weights.
+//! Keeping a primitive's path inside joint limits and its speed under velocity limits by the
+//! smallest change of its weights.
 //!
-//! A regression predicts weights with some error; where the true motion rides a joint limit
-//! (time-optimal motions often do), the predicted path can cross it by a few milliradians. The
-//! decoded position of joint \(j\) on the RK4 grid is affine in its weights,
-//! \(y_j(s_k) = g_j + e_{0j} r^{free}(s_k) + \kappa_j \sum_a w_a r_a(s_k)\), so the smallest weight
-//! change \(\Delta w\) (Euclidean norm) that puts the active grid nodes \(A\) on the guarded limit
-//! and leaves the end state (position, velocity, acceleration at \(s = 1\)) unchanged solves
-//! \[ \min \|\Delta w\|^2 \ \text{s.t.}\ E\,\Delta w = 0,\ \kappa_j R_A \Delta w = b_A, \]
-//! i.e. \(\Delta w = C^T (C C^T)^{-1} [0; b_A]\) with \(C = [E; \kappa_j R_A]\). Nodes are added one
-//! at a time (the worst violation first) until none is left. Because the correction is a smooth
-//! combination of basis responses, the corrected path stays smooth and rests at the goal.
+//! A regression predicts weights with some error; where the true motion rides a joint limit or
+//! cruises at a velocity limit (time-optimal motions do both), the predicted path can cross the
+//! limit by a few milliradians, or overshoot the speed by a few percent, which uniform time
+//! scaling would pay for over the whole motion. The decoded position of joint \(j\) on the RK4
+//! grid is affine in its weights,
+//! \(y_j(s_k) = g_j + e_{0j} r^{free}(s_k) + \kappa_j \sum_a w_a r_a(s_k)\), and so is its velocity
+//! \(\dot y_j(s_k) = T^{-1} (e_{0j} r'^{free}(s_k) + \kappa_j \sum_a w_a r'_a(s_k))\) (\(s = t / T\),
+//! \(\tau = 1\)). The smallest weight change \(\Delta w\) (Euclidean norm) that puts the active
+//! grid nodes \(A\) on their bound (guarded position limit or speed limit) and leaves the end
+//! state (position, velocity, acceleration at \(s = 1\)) unchanged solves
+//! \[ \min \|\Delta w\|^2 \ \text{s.t.}\ E\,\Delta w = 0,\ R_A \Delta w = b_A, \]
+//! i.e. \(\Delta w = C^T (C C^T)^{-1} [0; b_A]\) with \(C = [E; R_A]\), the rows of \(R_A\) being
+//! \(\kappa_j r_a(s_k)\) or \(\kappa_j r'_a(s_k) / T\). Nodes are added one at a time (the worst
+//! violation first, position excursions relative to the joint's range and speed excess relative
+//! to its limit) until none is left. Because the correction is a smooth combination of basis
+//! responses, the corrected path stays smooth and rests at the goal; since the end position is
+//! kept, the distance is covered in the same time, so capping a speed peak raises the speed
+//! elsewhere (the caller re-checks torque).
 
 use crate::decode::dot;
 use crate::{Dmp, Error, Primitive};
-use nalgebra::{DMatrix, DVector};
 
 /// What [`Dmp::keep_within_limits`] did.
 #[derive(Debug, Clone, Copy, PartialEq, Default)]
@@ -26,6 +34,58 @@ pub struct LimitCorrection {
     pub residual: f64,
     /// Largest absolute change of a weight.
     pub max_weight_change: f64,
+    /// Largest speed excess over the half-guarded speed bound before the correction, relative
+    /// to the speed limit (0.05: 5 % over), 0 if none or speeds unbounded.
+    pub max_velocity_excess: f64,
+    /// Largest relative speed excess left after the correction, on the RK4 grid.
+    pub velocity_residual: f64,
+}
+
+/// What "smallest change" means in [`Dmp::keep_within`].
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Default)]
+pub enum CorrectionMetric {
+    /// Euclidean norm of the weight change.
+    Weights,
+    /// Mean square change of the decoded acceleration over the RK4 grid (plus a relative ridge
+    /// of 1e-9 on the weights): the change a robot feels as torque, so a correction spreads
+    /// over the motion instead of bending it sharply near the active nodes. Default.
+    #[default]
+    Acceleration,
+}
+
+/// Buffers of [`Dmp::keep_within_with`] (grown on first use, reused after).
+#[derive(Debug, Clone, Default)]
+pub struct LimitScratch {
+    rows: Vec<f64>,
+    rhs: Vec<f64>,
+    active: Vec<(usize, usize)>,
+    chol: Vec<f64>,
+    w0: Vec<f64>,
+    r: Vec<f64>,
+    dw: Vec<f64>,
+    z: Vec<f64>,
+    tmp: Vec<f64>,
+}
+
+/// Bounds for [`Dmp::keep_within`].
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct PathLimits<'a> {
+    /// Lower joint limits (rad), one per joint.
+    pub lower: &'a [f64],
+    /// Upper joint limits (rad), one per joint.
+    pub upper: &'a [f64],
+    /// Distance kept from the joint limits (rad, >= 0).
+    pub guard: f64,
+    /// Speed limits at \(\tau = 1\) (rad/s, > 0), one per joint; `None`: speed is not bounded.
+    pub max_velocity: Option<&'a [f64]>,
+    /// Relative distance kept below the speed limits (in [0, 1)): speeds over
+    /// `(1 - velocity_guard / 2) * max_velocity` are pulled down to
+    /// `(1 - velocity_guard) * max_velocity`.
+    pub velocity_guard: f64,
+    /// Largest number of active grid nodes per joint (> 0).
+    pub max_nodes: usize,
+    /// The norm of the change that is minimised.
+    pub metric: CorrectionMetric,
 }
 
 impl Dmp {
@@ -42,10 +102,52 @@ impl Dmp {
         guard: f64,
         max_nodes: usize,
     ) -> Result<LimitCorrection, Error> {
+        self.keep_within(
+            prim,
+            &PathLimits {
+                lower,
+                upper,
+                guard,
+                max_velocity: None,
+                velocity_guard: 0.0,
+                max_nodes,
+                metric: CorrectionMetric::Weights,
+            },
+        )
+    }
+
+    /// [`Dmp::keep_within_limits`] with speed limits as well: joint ranges and speeds are
+    /// corrected together (one minimal change per joint), see the module docs. A joint whose
+    /// start or goal lies outside its guarded range gets no position constraint (its speed is
+    /// still bounded).
+    pub fn keep_within(
+        &self,
+        prim: &mut Primitive,
+        limits: &PathLimits<'_>,
+    ) -> Result<LimitCorrection, Error> {
+        self.keep_within_with(prim, limits, &mut LimitScratch::default())
+    }
+
+    /// [`Dmp::keep_within`] with caller-owned buffers: after the first call with a scratch (and
+    /// the first use of the acceleration metric per [`Dmp`]) it allocates nothing for the same
+    /// `max_nodes` and basis size (tested with a counting allocator).
+    pub fn keep_within_with(
+        &self,
+        prim: &mut Primitive,
+        limits: &PathLimits<'_>,
+        scratch: &mut LimitScratch,
+    ) -> Result<LimitCorrection, Error> {
         self.check_primitive(prim)?;
         let nj = prim.n_joints();
-        for (what, v) in [("lower", lower), ("upper", upper)] {
-            if v.len() != nj {
+        let lists = [
+            ("lower", Some(limits.lower)),
+            ("upper", Some(limits.upper)),
+            ("max_velocity", limits.max_velocity),
+        ];
+        for (what, v) in lists {
+            if let Some(v) = v
+                && v.len() != nj
+            {
                 return Err(Error::LengthMismatch {
                     what,
                     expected: nj,
@@ -53,96 +155,315 @@ impl Dmp {
                 });
             }
         }
+        let bad = |name: &'static str, value: f64, reason: &'static str| Error::InvalidSetting {
+            name,
+            value,
+            reason,
+        };
+        if !(limits.guard >= 0.0 && limits.guard.is_finite()) {
+            return Err(bad("guard", limits.guard, "must be finite and >= 0"));
+        }
+        if !(0.0..1.0).contains(&limits.velocity_guard) {
+            return Err(bad(
+                "velocity_guard",
+                limits.velocity_guard,
+                "must be in [0, 1)",
+            ));
+        }
+        if limits.max_nodes == 0 {
+            return Err(bad("max_nodes", 0.0, "must be > 0"));
+        }
+        if let Some(v) = limits.max_velocity
+            && let Some(&bad_v) = v.iter().find(|v| !(**v > 0.0 && v.is_finite()))
+        {
+            return Err(bad(
+                "max_velocity",
+                bad_v,
+                "every speed limit must be finite and > 0",
+            ));
+        }
         let resp = self.response_for(prim.duration)?;
         let (m, n) = (resp.m, resp.n);
-        let mut out = LimitCorrection::default();
-        let mut rows: Vec<f64> = Vec::new();
-        let mut rhs: Vec<f64> = Vec::new();
-        let mut active: Vec<usize> = Vec::new();
-        for j in 0..nj {
-            let (lo, hi) = (lower[j] + guard, upper[j] - guard);
-            let (y0, g) = (prim.y_init[j], prim.goal[j]);
-            if !(lo <= hi && (lo..=hi).contains(&y0) && (lo..=hi).contains(&g)) {
-                continue;
+        let inv_t = 1.0 / prim.duration;
+        // Metric factor G (H = G G^T, lower, row-major m x m): rows r of C become G^-1 r, the
+        // minimum-norm u gives dw = G^-T u. The acceleration responses are shared by all joints
+        // (kappa_j / T^2 scales them per joint and cancels in the minimiser).
+        let metric: Option<&[f64]> = match limits.metric {
+            CorrectionMetric::Weights => None,
+            CorrectionMetric::Acceleration => {
+                if resp.acc_metric.get().is_none() {
+                    let g = acceleration_metric(&resp.data, m, n)?;
+                    let _ = resp.acc_metric.set(g);
+                }
+                resp.acc_metric.get().map(|g| &g[..])
             }
+        };
+        let mut out = LimitCorrection::default();
+        let LimitScratch {
+            rows,
+            rhs,
+            active,
+            chol,
+            w0,
+            r,
+            dw,
+            z,
+            tmp,
+        } = scratch;
+        for j in 0..nj {
+            let (lo, hi) = (
+                limits.lower[j] + limits.guard,
+                limits.upper[j] - limits.guard,
+            );
+            let (y0, g) = (prim.y_init[j], prim.goal[j]);
+            let with_position = lo <= hi && (lo..=hi).contains(&y0) && (lo..=hi).contains(&g);
+            let vmax = limits.max_velocity.map(|v| v[j]);
+            // Speeds are pinned at the guarded bound but only a speed over the half-guarded one
+            // counts as a violation, and no two pinned speed nodes are closer than half a basis
+            // spacing: pinning neighbouring nodes of a plateau makes C C^T nearly singular and
+            // the change large (measured: a 0.3 % overshoot became a 45 % weight change).
+            let vbound = vmax.map(|v| v * (1.0 - limits.velocity_guard));
+            let vdetect = vmax.map(|v| v * (1.0 - 0.5 * limits.velocity_guard));
+            let sep = (n / (2 * m)).max(1);
             let e0 = y0 - g;
             let kj = self.kappa(y0, g, prim.duration);
-            let pos = |w: &[f64], k: usize| {
-                let mut acc = g + e0 * resp.at(k, 0, m);
+            // Derivative d (0: position, 1: velocity) at node k, and its scale to physical units.
+            let scale = |d: usize| if d == 0 { 1.0 } else { inv_t };
+            let value = |w: &[f64], k: usize, d: usize| {
+                let mut acc = e0 * resp.at(k, d, m);
                 for (a, wa) in w.iter().enumerate() {
-                    acc += kj * wa * resp.at(k, 0, a);
+                    acc += kj * wa * resp.at(k, d, a);
                 }
-                acc
+                acc * scale(d) + if d == 0 { g } else { 0.0 }
             };
-            let worst = |w: &[f64], skip: &[usize]| {
-                let mut best: Option<(usize, f64, f64)> = None;
+            // Worst violation not yet active: (node, derivative, normalised excess, bound,
+            // excess in physical units).
+            let worst = |w: &[f64], skip: &[(usize, usize)]| {
+                let mut best: Option<(usize, usize, f64, f64, f64)> = None;
+                let mut consider = |k: usize, d: usize, ex: f64, norm: f64, target: f64| {
+                    let taken = |&(ka, da): &(usize, usize)| da == d && ka.abs_diff(k) < sep;
+                    if ex > 0.0 && !skip.iter().any(taken) && best.is_none_or(|b| ex / norm > b.2) {
+                        best = Some((k, d, ex / norm, target, ex));
+                    }
+                };
                 for k in 0..=n {
-                    let y = pos(w, k);
-                    let (ex, target) = if y > hi { (y - hi, hi) } else { (lo - y, lo) };
-                    if ex > 0.0 && !skip.contains(&k) && best.is_none_or(|b| ex > b.1) {
-                        best = Some((k, ex, target));
+                    if with_position {
+                        let y = value(w, k, 0);
+                        let range = (hi - lo).max(1e-9);
+                        if y > hi {
+                            consider(k, 0, y - hi, range, hi);
+                        } else {
+                            consider(k, 0, lo - y, range, lo);
+                        }
+                    }
+                    if let (Some(vb), Some(vd), Some(vm)) = (vbound, vdetect, vmax) {
+                        let v = value(w, k, 1);
+                        if v > vd {
+                            consider(k, 1, v - vb, vm, vb);
+                        } else if v < -vd {
+                            consider(k, 1, -vb - v, vm, -vb);
+                        }
                     }
                 }
                 best
             };
-            let Some((_, first, _)) = worst(prim.weights.joint(j), &[]) else {
-                continue;
-            };
-            out.joints += 1;
-            out.max_excursion = out.max_excursion.max(first);
-            active.clear();
-            let w0: Vec<f64> = prim.weights.joint(j).to_vec();
-            let mut targets: Vec<f64> = Vec::new();
-            while active.len() < max_nodes {
-                let w = prim.weights.joint(j).to_vec();
-                let Some((k, _, target)) = worst(&w, &active) else {
-                    break;
-                };
-                active.push(k);
-                targets.push(target);
-                // C = [E (3 end rows); kappa R_A], b = [0; targets - y_A(w0)], solved for the change
-                // from the original weights so that earlier active nodes stay on their targets.
-                let nr = 3 + active.len();
-                rows.clear();
-                rhs.clear();
-                for d in 0..3 {
-                    rows.extend_from_slice(&resp.end_row(d)[..m]);
-                    rhs.push(0.0);
-                }
-                for (&k, &t) in active.iter().zip(&targets) {
-                    rows.extend((0..m).map(|a| kj * resp.at(k, 0, a)));
-                    rhs.push(t - pos(&w0, k));
-                }
-                // (C C^T) z = b, dw = C^T z.
-                let mut cct = vec![0.0; nr * nr];
-                for r in 0..nr {
-                    for c in 0..=r {
-                        let v = dot(&rows[r * m..(r + 1) * m], &rows[c * m..(c + 1) * m]);
-                        cct[r * nr + c] = v;
-                        cct[c * nr + r] = v;
+            let excess = |w: &[f64]| {
+                // Largest position excursion (rad) and relative speed excess over the bound.
+                let (mut p, mut v) = (0.0f64, 0.0f64);
+                for k in 0..=n {
+                    if with_position {
+                        let y = value(w, k, 0);
+                        p = p.max(y - hi).max(lo - y);
+                    }
+                    if let (Some(vd), Some(vm)) = (vdetect, vmax) {
+                        v = v.max((value(w, k, 1).abs() - vd) / vm);
                     }
                 }
-                let tr = (0..nr).map(|r| cct[r * nr + r]).sum::<f64>() / nr as f64;
-                for r in 0..nr {
-                    cct[r * nr + r] += 1e-12 * tr;
+                (p.max(0.0), v.max(0.0))
+            };
+            if worst(prim.weights.joint(j), &[]).is_none() {
+                continue;
+            }
+            let (p0, v0) = excess(prim.weights.joint(j));
+            out.joints += 1;
+            out.max_excursion = out.max_excursion.max(p0);
+            out.max_velocity_excess = out.max_velocity_excess.max(v0);
+            active.clear();
+            w0.clear();
+            w0.extend_from_slice(prim.weights.joint(j));
+            // C = [E (3 end rows); R_A], b = [0; targets - value_A(w0)], solved for the change
+            // from the original weights so that earlier active nodes stay on their targets. The
+            // Cholesky factor of C C^T grows by one row per active node (O(nr m + nr^2) per node).
+            rows.clear();
+            rhs.clear();
+            chol.clear();
+            for e in 0..3 {
+                r.clear();
+                r.extend_from_slice(&resp.end_row(e)[..m]);
+                if let Some(g) = metric {
+                    forward_subst(g, m, r);
                 }
-                let Some(chol) = DMatrix::from_row_slice(nr, nr, &cct).cholesky() else {
+                if !push_row(rows, chol, tmp, m, r) {
+                    break;
+                }
+                rhs.push(0.0);
+            }
+            while active.len() < limits.max_nodes && rhs.len() == 3 + active.len() {
+                let Some((k, d, _, target, _)) = worst(prim.weights.joint(j), active) else {
                     break;
                 };
-                let z = chol.solve(&DVector::from_column_slice(&rhs));
+                let c = kj * scale(d);
+                r.clear();
+                r.extend((0..m).map(|a| c * resp.at(k, d, a)));
+                if let Some(g) = metric {
+                    forward_subst(g, m, r);
+                }
+                if !push_row(rows, chol, tmp, m, r) {
+                    break;
+                }
+                active.push((k, d));
+                rhs.push(target - value(w0, k, d));
+                solve_factored(chol, rhs, z);
+                dw.clear();
+                dw.extend((0..m).map(|a| {
+                    z.iter()
+                        .enumerate()
+                        .map(|(r, zr)| rows[r * m + a] * zr)
+                        .sum::<f64>()
+                }));
+                if let Some(g) = metric {
+                    back_subst_t(g, m, dw);
+                }
                 let wj = prim.weights.joint_mut(j);
                 for a in 0..m {
-                    let dw: f64 = (0..nr).map(|r| rows[r * m + a] * z[r]).sum();
-                    wj[a] = w0[a] + dw;
+                    wj[a] = w0[a] + dw[a];
                 }
             }
             let w = prim.weights.joint(j);
-            for (a, b) in w.iter().zip(&w0) {
+            for (a, b) in w.iter().zip(w0.iter()) {
                 out.max_weight_change = out.max_weight_change.max((a - b).abs());
             }
-            let left = worst(w, &[]).map_or(0.0, |b| b.1);
-            out.residual = out.residual.max(left);
+            let (p1, v1) = excess(w);
+            out.residual = out.residual.max(p1);
+            out.velocity_residual = out.velocity_residual.max(v1);
         }
         Ok(out)
+    }
+}
+
+/// Appends row `r` (length `m`) to the row-major `rows` and the matching row to the packed
+/// lower Cholesky factor `l` of `rows rows^T` (row `i` holds `i + 1` entries), with a relative
+/// ridge of 1e-12 on the new diagonal; `new` is a work buffer. Returns `false` (and appends
+/// nothing) when the row is numerically dependent on the earlier ones.
+fn push_row(
+    rows: &mut Vec<f64>,
+    l: &mut Vec<f64>,
+    new: &mut Vec<f64>,
+    m: usize,
+    r: &[f64],
+) -> bool {
+    let nr = rows.len() / m;
+    new.clear();
+    let mut start = 0;
+    for i in 0..nr {
+        let c = dot(&rows[i * m..(i + 1) * m], r);
+        let li = &l[start..start + i + 1];
+        let v = (c - dot(&li[..i], &new[..i])) / li[i];
+        new.push(v);
+        start += i + 1;
+    }
+    let rr = dot(r, r) * (1.0 + 1e-12);
+    let d2 = rr - dot(new, new);
+    if d2.is_nan() || d2 <= 1e-10 * rr {
+        return false;
+    }
+    new.push(d2.sqrt());
+    rows.extend_from_slice(r);
+    l.extend_from_slice(new);
+    true
+}
+
+/// Solves `L L^T z = b` into `z` for the packed lower factor `l` of order `b.len()` (see
+/// [`push_row`]).
+fn solve_factored(l: &[f64], b: &[f64], z: &mut Vec<f64>) {
+    let n = b.len();
+    let row = |i: usize| &l[i * (i + 1) / 2..i * (i + 1) / 2 + i + 1];
+    z.clear();
+    z.resize(n, 0.0);
+    for i in 0..n {
+        let li = row(i);
+        z[i] = (b[i] - dot(&li[..i], &z[..i])) / li[i];
+    }
+    for i in (0..n).rev() {
+        let mut v = z[i];
+        for k in i + 1..n {
+            v -= row(k)[i] * z[k];
+        }
+        z[i] = v / row(i)[i];
+    }
+}
+
+/// Cholesky factor (lower, row-major) of `R2^T R2 / (n + 1) + ridge I`, `R2` the acceleration
+/// responses of the `m` basis functions at the `n + 1` grid nodes, ridge `1e-9` of the mean
+/// diagonal.
+fn acceleration_metric(data: &[f64], m: usize, n: usize) -> Result<Vec<f64>, Error> {
+    let c = m + 1;
+    let mut h = vec![0.0; m * m];
+    for k in 0..=n {
+        let a = &data[(k * 4 + 2) * c..(k * 4 + 2) * c + m];
+        for r in 0..m {
+            for q in 0..=r {
+                h[r * m + q] += a[r] * a[q];
+            }
+        }
+    }
+    let scale = 1.0 / (n + 1) as f64;
+    let mean_diag = (0..m).map(|r| h[r * m + r]).sum::<f64>() * scale / m as f64;
+    for r in 0..m {
+        for q in 0..=r {
+            h[r * m + q] *= scale;
+        }
+        h[r * m + r] += 1e-9 * mean_diag;
+    }
+    // In-place Cholesky of the lower triangle.
+    for r in 0..m {
+        for q in 0..=r {
+            let mut v = h[r * m + q];
+            for k in 0..q {
+                v -= h[r * m + k] * h[q * m + k];
+            }
+            if r == q {
+                if v.is_nan() || v <= 0.0 {
+                    return Err(Error::InvalidSetting {
+                        name: "metric",
+                        value: v,
+                        reason: "acceleration metric is not positive definite",
+                    });
+                }
+                h[r * m + r] = v.sqrt();
+            } else {
+                h[r * m + q] = v / h[q * m + q];
+            }
+        }
+    }
+    Ok(h)
+}
+
+/// `x <- G^-1 x` for the lower factor `g` (m x m, row-major).
+fn forward_subst(g: &[f64], m: usize, x: &mut [f64]) {
+    for r in 0..m {
+        let v = x[r] - dot(&g[r * m..r * m + r], &x[..r]);
+        x[r] = v / g[r * m + r];
+    }
+}
+
+/// `x <- G^-T x` for the lower factor `g` (m x m, row-major).
+fn back_subst_t(g: &[f64], m: usize, x: &mut [f64]) {
+    for r in (0..m).rev() {
+        let mut v = x[r];
+        for k in r + 1..m {
+            v -= g[k * m + r] * x[k];
+        }
+        x[r] = v / g[r * m + r];
     }
 }

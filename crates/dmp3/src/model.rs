@@ -215,6 +215,9 @@ pub(crate) struct Response {
     pub data: Vec<f64>,
     /// Minimal-change terminal correction, M x 3 row-major: `dw = -corr * end_error`.
     pub corr: Vec<f64>,
+    /// Cholesky factor of the acceleration metric of the limit correction (built on first use,
+    /// see `limits.rs`).
+    pub acc_metric: std::sync::OnceLock<Vec<f64>>,
 }
 
 impl Response {
@@ -407,6 +410,7 @@ impl Dmp {
             n,
             data,
             corr: vec![0.0; m * 3],
+            acc_metric: std::sync::OnceLock::new(),
         };
         r.corr = self.correction_matrix(&r)?;
         Ok(r)

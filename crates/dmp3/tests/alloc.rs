@@ -203,3 +203,52 @@ fn in_place_terminal_correction_allocates_nothing_and_matches_correct_end_state(
     let end = dmp.end_state(&prim).unwrap();
     assert!(end.max_position_error() < 1e-12 && end.max_velocity() < 1e-10);
 }
+
+#[test]
+fn limit_and_speed_correction_with_a_reused_scratch_allocates_nothing() {
+    use tomp_dmp3::{CorrectionMetric, LimitCorrection, LimitScratch, PathLimits};
+    let dmp = Dmp::new(Settings::default()).unwrap();
+    let base = primitive(&dmp, 0.4, 0.0);
+    let traj = dmp.decode(&base, &DecodeOptions::default()).unwrap();
+    let nj = traj.n_joints;
+    let peak = |j: usize, v: &[f64]| {
+        (0..traj.len())
+            .map(|k| v[k * nj + j].abs())
+            .fold(0.0, f64::max)
+    };
+    // Speed limits 3 % under each joint's peak (the position rows share the code path).
+    let vmax: Vec<f64> = (0..nj).map(|j| peak(j, &traj.qd) / 1.03).collect();
+    let (lower, upper) = (vec![-10.0; nj], vec![10.0; nj]);
+    let limits = PathLimits {
+        lower: &lower,
+        upper: &upper,
+        guard: 0.0,
+        max_velocity: Some(&vmax),
+        velocity_guard: 2e-3,
+        max_nodes: 24,
+        metric: CorrectionMetric::Acceleration,
+    };
+    let mut scratch = LimitScratch::default();
+    let mut prim = base.clone();
+    dmp.keep_within_with(&mut prim, &limits, &mut scratch)
+        .unwrap(); // warm-up
+    let mut reports = [LimitCorrection::default(); 4];
+    let before = allocs();
+    for r in reports.iter_mut() {
+        prim.weights.data.copy_from_slice(&base.weights.data);
+        *r = dmp
+            .keep_within_with(&mut prim, &limits, &mut scratch)
+            .unwrap();
+    }
+    let during = allocs() - before;
+    assert_eq!(during, 0, "keep_within_with allocated {during} times");
+    // The calls did the work: every joint was over its speed limit and is corrected.
+    let r = reports[3];
+    assert_eq!(r.joints, nj, "{r:?}");
+    assert!(
+        r.max_velocity_excess > 0.02 && r.velocity_residual < 1e-3,
+        "{r:?}"
+    );
+    assert_eq!(prim.weights.data.len(), base.weights.data.len());
+    assert_ne!(prim.weights.data, base.weights.data);
+}

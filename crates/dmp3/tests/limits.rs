@@ -93,3 +93,169 @@ fn a_path_inside_its_limits_is_left_alone_and_bad_lengths_are_errors() {
             .is_err()
     );
 }
+
+/// Rest-to-rest move of `dist` rad in `t_f` s with a cruise: smooth acceleration pulses
+/// (sin^2) over the first and last `ramp` s, constant speed between.
+fn cruise(dist: f64, t_f: f64, ramp: f64) -> Trajectory {
+    let dt = 0.004;
+    let k = (t_f / dt).round() as usize + 1;
+    let v = dist / (t_f - ramp);
+    let a_peak = 2.0 * v / ramp;
+    let pi = std::f64::consts::PI;
+    let (mut times, mut q, mut qd, mut qdd) = (vec![], vec![], vec![], vec![]);
+    for i in 0..k {
+        let t = (i as f64 * dt).min(t_f);
+        times.push(t);
+        // Acceleration a_peak sin^2(pi t / ramp) on [0, ramp], mirrored at the end.
+        let up = |t: f64| -> (f64, f64, f64) {
+            let t = t.clamp(0.0, ramp);
+            let w = pi / ramp;
+            let acc = a_peak * (w * t).sin().powi(2);
+            let vel = a_peak * (t / 2.0 - (2.0 * w * t).sin() / (4.0 * w));
+            let pos = a_peak * (t * t / 4.0 + ((2.0 * w * t).cos() - 1.0) / (8.0 * w * w));
+            (pos, vel, acc)
+        };
+        let (p1, v1, a1) = up(t);
+        let (p2, v2, a2) = up(t_f - t);
+        let cruise_pos = v * (t - ramp).clamp(0.0, t_f - 2.0 * ramp);
+        let pos = if t <= t_f - ramp {
+            p1 + cruise_pos
+        } else {
+            dist - p2
+        };
+        q.push(0.1 + pos);
+        qd.push(if t <= ramp {
+            v1
+        } else if t >= t_f - ramp {
+            v2
+        } else {
+            v
+        });
+        qdd.push(if t <= ramp {
+            a1
+        } else if t >= t_f - ramp {
+            -a2
+        } else {
+            0.0
+        });
+    }
+    Trajectory {
+        n_joints: 1,
+        times,
+        q,
+        qd,
+        qdd,
+        jerk: vec![0.0; k],
+    }
+}
+
+#[test]
+fn speed_over_its_limit_is_capped_with_the_end_state_kept() {
+    let dmp = Dmp::new(Settings::default()).unwrap();
+    let traj = cruise(3.0, 0.6, 0.15);
+    let mut prim = dmp.encode(&Demo::from_trajectory(&traj)).unwrap();
+    let before = dmp.decode(&prim, &DecodeOptions::default()).unwrap();
+    let vpeak = before.qd.iter().fold(0.0f64, |a, v| a.max(v.abs()));
+    // A limit 4 % under the encoded cruise speed, as a prediction that overshoots would meet.
+    let vmax = [vpeak / 1.04];
+    let r = dmp
+        .keep_within(
+            &mut prim,
+            &tomp_dmp3::PathLimits {
+                lower: &[-10.0],
+                upper: &[10.0],
+                guard: 0.0,
+                max_velocity: Some(&vmax),
+                velocity_guard: 1e-3,
+                max_nodes: 40,
+                metric: tomp_dmp3::CorrectionMetric::Acceleration,
+            },
+        )
+        .unwrap();
+    assert_eq!(r.joints, 1);
+    assert!((r.max_velocity_excess - 0.041).abs() < 3e-3, "{r:?}");
+    // What is left on the grid after 40 nodes is far inside the 1e-3 guard.
+    assert!(r.velocity_residual < 1e-5, "{r:?}");
+    assert_eq!(r.max_excursion, 0.0);
+    let after = dmp.decode(&prim, &DecodeOptions::default()).unwrap();
+    let k = after.len() - 1;
+    let v_after = after.qd.iter().fold(0.0f64, |a, v| a.max(v.abs()));
+    // On the output samples too (they fall between grid nodes), within a small interpolation
+    // allowance.
+    assert!(v_after <= vmax[0] * (1.0 + 1e-4), "{v_after} > {}", vmax[0]);
+    // Same distance in the same time: the end state is kept.
+    assert!((after.q_at(k, 0) - before.q_at(k, 0)).abs() < 1e-9);
+    assert!(after.qd[k].abs() < 1e-6 && after.qdd[k].abs() < 1e-4);
+    // Speed limits of the wrong length or sign are errors, naming the field.
+    let e = dmp
+        .keep_within(
+            &mut prim,
+            &tomp_dmp3::PathLimits {
+                lower: &[-10.0],
+                upper: &[10.0],
+                guard: 0.0,
+                max_velocity: Some(&[-1.0]),
+                velocity_guard: 0.0,
+                max_nodes: 4,
+                metric: tomp_dmp3::CorrectionMetric::Acceleration,
+            },
+        )
+        .unwrap_err();
+    assert!(e.to_string().contains("max_velocity"), "{e}");
+}
+
+/// Largest |qdd| change between two decodes, joint `j`.
+fn max_acc_change(a: &Trajectory, b: &Trajectory, j: usize) -> f64 {
+    let nj = a.n_joints;
+    (0..a.len())
+        .map(|k| (a.qdd[k * nj + j] - b.qdd[k * nj + j]).abs())
+        .fold(0.0, f64::max)
+}
+
+#[test]
+fn the_acceleration_metric_bends_the_path_less_than_the_weight_metric() {
+    use tomp_dmp3::{CorrectionMetric, PathLimits};
+    let dmp = Dmp::new(Settings::default()).unwrap();
+    let traj = bump(0.5, 0.5);
+    let prim0 = dmp.encode(&Demo::from_trajectory(&traj)).unwrap();
+    let before = dmp.decode(&prim0, &DecodeOptions::default()).unwrap();
+    let peak = (0..before.len())
+        .map(|k| before.q_at(k, 0))
+        .fold(f64::MIN, f64::max);
+    let upper = [peak - 0.02, 10.0];
+    let mut changes = Vec::new();
+    for metric in [CorrectionMetric::Weights, CorrectionMetric::Acceleration] {
+        let mut prim = prim0.clone();
+        let r = dmp
+            .keep_within(
+                &mut prim,
+                &PathLimits {
+                    lower: &[-10.0, -10.0],
+                    upper: &upper,
+                    guard: 0.0,
+                    max_velocity: None,
+                    velocity_guard: 0.0,
+                    max_nodes: 12,
+                    metric,
+                },
+            )
+            .unwrap();
+        let after = dmp.decode(&prim, &DecodeOptions::default()).unwrap();
+        let top = (0..after.len())
+            .map(|k| after.q_at(k, 0))
+            .fold(f64::MIN, f64::max);
+        assert!(top <= upper[0] + 1e-4, "{metric:?}: {top} > {}", upper[0]);
+        let k = after.len() - 1;
+        assert!(
+            (after.q_at(k, 0) - before.q_at(k, 0)).abs() < 1e-9,
+            "{metric:?}: {r:?}"
+        );
+        changes.push(max_acc_change(&after, &before, 0));
+    }
+    assert!(
+        changes[1] < changes[0],
+        "acceleration metric {} vs weight metric {} rad/s^2",
+        changes[1],
+        changes[0]
+    );
+}

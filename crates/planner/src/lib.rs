@@ -30,6 +30,16 @@
 //! 4. **Decode** the DMP³ ODE
 //!    \(\tau\dot y_1 = y_2,\ \tau\dot y_2 = y_3,\ \tau\dot y_3 = \alpha_1(\alpha_2(\alpha_3(g-y_1)-y_2)-y_3) + f(s)\)
 //!    by RK4 at the control rate (default 250 Hz).
+//!    **Path and speed correction** (dmp3's `keep_within_with`): time-optimal motions ride joint
+//!    limits and cruise at speed limits, so a prediction with a small weight error crosses them.
+//!    Decoded positions and velocities are affine in the weights, so the smallest change in
+//!    the acceleration norm \(\frac1N\sum_k \|\Delta \ddot y(s_k)\|^2\) that puts the worst
+//!    grid nodes back on the bound (1 mrad inside a joint limit, 0.2 % under a speed limit) with
+//!    the end state kept is a small equality-constrained least-squares problem per joint. Paths
+//!    more than [`PlanSettings::max_limit_correction`] outside a limit are refused; speed
+//!    overshoots above [`PlanSettings::max_speed_correction`] are left to the time scaling. On
+//!    the 4.1 test set this took the mean sub-optimality after prolong from 2.27 % (uniform
+//!    slow-down for every speed overshoot, path correction in the weight norm) to 0.92 %.
 //! 5. **Torque check**: full RNEA (tomp-dynamics, payload \(\mu\) as a point mass at the model's
 //!    payload centre of mass, exact-sign Coulomb plus viscous friction) at every sample:
 //!    utilisation \(u = \max_{k,j} |\tau_{kj}|/\tau_{j}^{max}\).

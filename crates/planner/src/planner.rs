@@ -7,7 +7,9 @@ use crate::scaling::TorqueSplit;
 use serde::{Deserialize, Serialize};
 use std::path::Path;
 use std::time::Instant;
-use tomp_dmp3::{DecodeOptions, Dmp, Primitive, Weights};
+use tomp_dmp3::{
+    CorrectionMetric, DecodeOptions, Dmp, LimitScratch, PathLimits, Primitive, Weights,
+};
 use tomp_dynamics::{Data, Friction, Model};
 use tomp_sgpr::PredictScratch;
 
@@ -60,6 +62,16 @@ pub struct PlanSettings {
     /// [`PlanError::JointLimit`]. Default 0.05.
     #[serde(default = "max_correction")]
     pub max_limit_correction: f64,
+    /// Largest relative overshoot of a velocity limit by the predicted path (at tau = 1) that the
+    /// planner removes by changing the weights instead of slowing the whole motion (>= 0; 0
+    /// disables): time-optimal motions cruise at a speed limit, and a prediction a few percent
+    /// over it would otherwise be prolonged by that factor from start to end. The speed is
+    /// capped at `(1 - 2e-3) qd_max` by the smallest weight change that keeps the end state
+    /// ([`tomp_dmp3::Dmp::keep_within`]); the distance is covered in the same time, so the speed
+    /// rises elsewhere and the torque check that follows decides. Larger overshoots are left to
+    /// the time scaling. Default 0.15.
+    #[serde(default = "max_speed_correction")]
+    pub max_speed_correction: f64,
     /// The GP mean reads single-precision copies of its weights (f32 partial sums, f64
     /// accumulation): the m x k product is bound by memory bandwidth and f32 halves the bytes.
     /// Measured on the 4.1 model (m = 8,500, k = 92): plan CPU time 599 -> 498 µs median, planned
@@ -96,6 +108,17 @@ fn max_correction() -> f64 {
     0.05
 }
 
+fn max_speed_correction() -> f64 {
+    0.15
+}
+
+/// Relative guard under the velocity limits used by the speed correction.
+const SPEED_GUARD: f64 = 2e-3;
+
+/// Active grid nodes per joint the path and speed correction may pin (a speed plateau needs a
+/// few dozen; a position excursion a handful).
+const CORRECTION_NODES: usize = 24;
+
 /// Guard inside the joint limits used by the path correction (rad).
 const LIMIT_GUARD: f64 = 1e-3;
 
@@ -129,6 +152,7 @@ impl Default for PlanSettings {
             end_position_tolerance: 1e-4,
             end_velocity_tolerance: 1e-3,
             max_limit_correction: 0.05,
+            max_speed_correction: 0.15,
             single_precision_weights: true,
             time_scaling: TimeScaling::Prolong,
             target_utilization: 1.0,
@@ -169,6 +193,9 @@ impl PlanSettings {
         }
         if !(self.max_limit_correction.is_finite() && self.max_limit_correction >= 0.0) {
             return bad("max_limit_correction", "must be finite and >= 0");
+        }
+        if !(self.max_speed_correction.is_finite() && self.max_speed_correction >= 0.0) {
+            return bad("max_speed_correction", "must be finite and >= 0");
         }
         if !(self.min_time_scaling > 0.0 && self.min_time_scaling <= 1.0) {
             return bad("min_time_scaling", "must be in (0, 1]");
@@ -369,6 +396,11 @@ pub struct PlanOutput {
     /// Largest excursion beyond a joint limit that was corrected in the predicted path (rad; 0:
     /// none, see [`PlanSettings::max_limit_correction`]).
     pub limit_correction: f64,
+    /// Largest relative overshoot of a velocity limit that was removed from the predicted path
+    /// by the weight correction (0.04: the prediction was 4 % over; 0: none, see
+    /// [`PlanSettings::max_speed_correction`]).
+    #[serde(default)]
+    pub speed_correction: f64,
     /// Novelty in [0, 1] (NaN with [`NoveltyMode::Off`]).
     pub novelty: f64,
     /// Predictive standard deviation of the duration (s), with [`NoveltyMode::Variance`].
@@ -402,6 +434,7 @@ pub struct PlanScratch {
     split: TorqueSplit,
     dec: tomp_dmp3::Trajectory,
     dec_scratch: tomp_dmp3::DecodeScratch,
+    limits: LimitScratch,
 }
 
 /// The learned planner: one per model, shared by any number of threads (it is `Sync`), each
@@ -555,6 +588,7 @@ impl Planner {
             rigid,
             split: TorqueSplit::new(d, cap),
             dec_scratch: tomp_dmp3::DecodeScratch::new(d),
+            limits: LimitScratch::default(),
             dec: tomp_dmp3::Trajectory {
                 n_joints: d,
                 times: reserve(cap),
@@ -598,6 +632,7 @@ impl Planner {
             end_position_error: f64::NAN,
             end_velocity: f64::NAN,
             limit_correction: 0.0,
+            speed_correction: 0.0,
             novelty: f64::NAN,
             duration_std: None,
             warnings: Warnings::default(),
@@ -664,9 +699,7 @@ impl Planner {
         Ok(())
     }
 
-    /// Full RNEA (friction included) at every sample of `s.dec` into `tau`; returns
-    /// (peak torque utilisation, its joint, peak velocity utilisation).
-    /// The first decoded sample outside the joint limits, as the error to return.
+    /// The worst decoded sample outside the joint limits, as the error to return.
     fn position_violation(&self, s: &PlanScratch) -> Option<PlanError> {
         let d = self.model.dof;
         let k = s.dec.times.len();
@@ -691,6 +724,18 @@ impl Planner {
         })
     }
 
+    /// Peak of |qd_j| / qd_max_j over the decoded samples.
+    fn velocity_peak(&self, s: &PlanScratch) -> f64 {
+        let d = self.model.dof;
+        s.dec
+            .qd
+            .chunks_exact(d)
+            .flat_map(|v| v.iter().zip(&self.qd_max).map(|(v, m)| v.abs() / m))
+            .fold(0.0, f64::max)
+    }
+
+    /// Full RNEA (friction included) at every sample of `s.dec` into `tau`; returns
+    /// (peak torque utilisation, its joint, peak velocity utilisation).
     fn full_check(&self, s: &mut PlanScratch, tau: &mut Vec<f64>) -> (f64, usize, f64) {
         let d = self.model.dof;
         let k = s.dec.times.len();
@@ -731,12 +776,14 @@ impl Planner {
 
     /// Plans into caller-owned buffers. With a scratch from [`Planner::scratch`] and an output
     /// from [`Planner::output`] (sized for the longest expected trajectory) it allocates nothing
-    /// (tested with a counting allocator); other buffers grow once on first use. The exception
-    /// is the rare plan whose path is pulled back inside a joint limit: that correction solves
-    /// small dense systems it allocates (or the error path, which formats its message).
+    /// (tested with a counting allocator); other buffers grow once on first use, among them the
+    /// path and speed correction's (its size depends on how many nodes a correction pins). The
+    /// error path formats its message and allocates.
     ///
     /// Pipeline: input checks -> GP mean (eq. 4) -> primitive with the query's start and goal ->
-    /// terminal correction -> decode at the control rate -> full RNEA at every sample -> if the
+    /// terminal correction -> decode at the control rate -> a path slightly over a joint limit
+    /// or a speed slightly over a velocity limit: smallest weight change that removes it (end
+    /// state kept), re-decode -> full RNEA at every sample -> if the
     /// torque (beyond the margin) or a velocity limit is violated: smallest time scaling from
     /// the exact torque split, re-decode at that scaling and full RNEA again -> position-limit
     /// and end-state checks.
@@ -842,31 +889,50 @@ impl Planner {
         s.full.set_payload(&payload)?;
         s.rigid.set_payload(&payload)?;
 
-        // Decode at tau = 1; a path slightly over a joint limit is pulled back by the smallest
-        // weight change (end state kept), a larger excursion is refused.
+        // Decode at tau = 1; a path slightly over a joint limit, or a speed slightly over a
+        // velocity limit, is pulled back by the smallest weight change (end state kept); a larger
+        // excursion is refused, a larger speed overshoot left to the time scaling.
         self.decode(&out.primitive, 1.0, s)?;
         out.limit_correction = 0.0;
-        if let Some(e) = self.position_violation(s) {
-            let excursion = match &e {
-                PlanError::JointLimit {
-                    value,
-                    lower,
-                    upper,
-                    ..
-                } => (lower - value).max(value - upper),
-                _ => f64::INFINITY,
-            };
-            if excursion > st.max_limit_correction {
-                return Err(e);
+        out.speed_correction = 0.0;
+        let outside = self.position_violation(s);
+        let vpeak0 = self.velocity_peak(s);
+        let fix_speed = vpeak0 > 1.0 && vpeak0 <= 1.0 + st.max_speed_correction;
+        if outside.is_some() || fix_speed {
+            let mut excursion = 0.0;
+            if let Some(e) = outside {
+                excursion = match &e {
+                    PlanError::JointLimit {
+                        value,
+                        lower,
+                        upper,
+                        ..
+                    } => (lower - value).max(value - upper),
+                    _ => f64::INFINITY,
+                };
+                if excursion > st.max_limit_correction {
+                    return Err(e);
+                }
             }
-            let r = self.dmp.keep_within_limits(
+            let r = self.dmp.keep_within_with(
                 &mut out.primitive,
-                &self.robot.lower,
-                &self.robot.upper,
-                LIMIT_GUARD,
-                12,
+                &PathLimits {
+                    lower: &self.robot.lower,
+                    upper: &self.robot.upper,
+                    guard: LIMIT_GUARD,
+                    max_velocity: fix_speed.then_some(&self.qd_max[..]),
+                    velocity_guard: SPEED_GUARD,
+                    max_nodes: CORRECTION_NODES,
+                    metric: CorrectionMetric::Acceleration,
+                },
+                &mut s.limits,
             )?;
-            out.limit_correction = r.max_excursion.max(excursion);
+            if excursion > 0.0 {
+                out.limit_correction = r.max_excursion.max(excursion);
+            }
+            if fix_speed {
+                out.speed_correction = vpeak0 - 1.0;
+            }
             self.decode(&out.primitive, 1.0, s)?;
             if let Some(e) = self.position_violation(s) {
                 return Err(e);

@@ -55,8 +55,9 @@ impl ArdRbf {
 #[inline(always)]
 pub fn exp_neg(r2: f64) -> f64 {
     const MAGIC: f64 = 6_755_399_441_055_744.0; // 1.5 * 2^52
-    const LN2_HI: f64 = 0.693_147_180_369_123_816_49; // ln 2 with its low 32 bits of mantissa zero
-    const LN2_LO: f64 = 1.908_214_929_270_587_700_02e-10; // ln 2 - LN2_HI
+    // ln 2 with the low 21 bits of its mantissa zero (so n * LN2_HI is exact), and the rest.
+    const LN2_HI: f64 = f64::from_bits(0x3fe6_2e42_fee0_0000);
+    const LN2_LO: f64 = f64::from_bits(0x3dea_39ef_3579_3c76);
     // Not `max`: it would turn NaN into -708.
     let x = if r2 > 708.0 { -708.0 } else { -r2 };
     let t = x.mul_add(std::f64::consts::LOG2_E, MAGIC);

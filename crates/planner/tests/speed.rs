@@ -1,0 +1,93 @@
+//! The speed correction: a prediction slightly over a velocity limit is fixed by changing its
+//! weights (same duration, end state kept) instead of slowing the whole motion down.
+
+mod common;
+
+use tomp_planner::{PlanSettings, Planner};
+
+/// The fixture URDF with joint `j`'s velocity limit replaced by `v[j]`.
+fn with_speed_limits(urdf: &str, v: &[f64]) -> String {
+    let mut out = String::new();
+    let mut j = 0;
+    for line in urdf.lines() {
+        if let (Some(a), true) = (line.find("velocity=\""), line.contains("<limit")) {
+            let b = a + 10 + line[a + 10..].find('"').unwrap();
+            out.push_str(&line[..a + 10]);
+            out.push_str(&format!("{}", v[j]));
+            out.push_str(&line[b..]);
+            j += 1;
+        } else {
+            out.push_str(line);
+        }
+        out.push('\n');
+    }
+    assert_eq!(j, v.len(), "every joint's limit replaced");
+    out
+}
+
+#[test]
+fn a_speed_overshoot_is_corrected_instead_of_prolonging_the_motion() {
+    let (model, _) = common::trained();
+    let free = Planner::from_trained(model.clone()).unwrap();
+    let mut checked = 0;
+    for q in common::queries(12, 5) {
+        let Ok(p) = free.plan(&q) else { continue };
+        if p.time_scaling > 1.0 {
+            continue; // torque-bound: the speed is not what limits this one
+        }
+        let d = p.trajectory.dof;
+        let peak: Vec<f64> = (0..d)
+            .map(|j| {
+                p.trajectory.qd[j..]
+                    .iter()
+                    .step_by(d)
+                    .fold(0.0f64, |a, v| a.max(v.abs()))
+            })
+            .collect();
+        // Limits 4 % under this plan's own peak speed of every moving joint.
+        let limits: Vec<f64> = peak.iter().map(|v| (v / 1.04).max(0.05)).collect();
+        let mut tight = model.clone();
+        tight.robot.urdf = with_speed_limits(&tight.robot.urdf, &limits);
+        let corrected = Planner::from_trained(tight.clone()).unwrap();
+        let slowed = Planner::from_trained(tight)
+            .unwrap()
+            .with_settings(PlanSettings {
+                max_speed_correction: 0.0,
+                ..Default::default()
+            })
+            .unwrap();
+        let (a, b) = (corrected.plan(&q).unwrap(), slowed.plan(&q).unwrap());
+        // Both are within every limit they were checked against.
+        for r in [&a, &b] {
+            assert!(
+                r.peak_velocity_utilization <= 1.0 + 1e-9,
+                "{}",
+                r.peak_velocity_utilization
+            );
+            assert!(r.peak_torque_utilization <= 1.05 + 1e-9);
+        }
+        // The slowed plan pays the whole overshoot; the corrected one keeps (nearly) the
+        // predicted duration.
+        assert!(b.time_scaling > 1.03, "slowed by {}", b.time_scaling);
+        assert!(
+            (a.speed_correction - 0.04).abs() < 0.01,
+            "overshoot {}",
+            a.speed_correction
+        );
+        assert!(b.speed_correction == 0.0);
+        assert!(
+            a.duration < b.duration - 0.02 * p.duration,
+            "corrected {} s vs slowed {} s",
+            a.duration,
+            b.duration
+        );
+        // Same start and goal, at rest at the end.
+        let k = a.trajectory.len() - 1;
+        for j in 0..d {
+            assert!((a.trajectory.q[k * d + j] - q.q_goal[j]).abs() < 1e-4);
+            assert!(a.trajectory.qd[k * d + j].abs() < 1e-3);
+        }
+        checked += 1;
+    }
+    assert!(checked >= 3, "only {checked} speed-bound test queries");
+}
