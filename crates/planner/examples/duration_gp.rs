@@ -50,17 +50,29 @@ fn fit_predict(
 ) -> Vec<f64> {
     let samples = Samples::new(xs, din, ys, 1).expect("samples");
     let t = Instant::now();
-    let gp = SparseGp::fit(
-        &samples,
-        hyper,
-        &SparseSettings {
-            num_inducing: m.min(ys.len()),
-            inducing: InducingSelection::Random { seed: 0 },
-            keep_variance: false,
-            ..SparseSettings::default()
-        },
-    )
-    .expect("fit");
+    // As `tomp train` does: retry with a 100x larger jitter when B loses definiteness.
+    let mut jitter = 1e-6;
+    let gp = loop {
+        let fit = SparseGp::fit(
+            &samples,
+            hyper,
+            &SparseSettings {
+                num_inducing: m.min(ys.len()),
+                inducing: InducingSelection::Random { seed: 0 },
+                keep_variance: false,
+                jitter,
+                max_jitter: 1e-2,
+                ..SparseSettings::default()
+            },
+        );
+        match fit {
+            Err(tomp_sgpr::SgprError::NotPositiveDefinite { .. }) if jitter * 100.0 <= 1e-2 => {
+                jitter *= 100.0;
+            }
+            other => break other.expect("fit"),
+        }
+    };
+    eprintln!("  jitter {jitter:e}");
     eprintln!("  fit {:.1} s", t.elapsed().as_secs_f64());
     let mut s = gp.scratch();
     let mut out = [0.0];

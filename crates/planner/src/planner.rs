@@ -57,9 +57,10 @@ pub struct PlanSettings {
     pub end_velocity_tolerance: f64,
     /// Largest excursion of the predicted path beyond a joint's position limits that the planner
     /// corrects (rad, >= 0; 0 disables): the weights of that joint are changed by the smallest
-    /// amount that pulls the path back inside (with a 1 mrad guard) and keeps the end state
-    /// ([`tomp_dmp3::Dmp::keep_within_limits`]); larger excursions are
-    /// [`PlanError::JointLimit`]. Default 0.05.
+    /// change (acceleration norm) that pulls the path back inside (with a 1 mrad guard) and
+    /// keeps the end state ([`tomp_dmp3::Dmp::keep_within_with`]); larger excursions are
+    /// [`PlanError::JointLimit`]. Default 0.1 (with the acceleration-norm correction, 0.05 refused 14
+    /// of the 2,025 4.1 test queries, 0.1 none, at the same mean and worst sub-optimality).
     #[serde(default = "max_correction")]
     pub max_limit_correction: f64,
     /// Largest relative overshoot of a velocity limit by the predicted path (at tau = 1) that the
@@ -105,7 +106,7 @@ fn min_scaling() -> f64 {
 }
 
 fn max_correction() -> f64 {
-    0.05
+    0.1
 }
 
 fn max_speed_correction() -> f64 {
@@ -151,7 +152,7 @@ impl Default for PlanSettings {
             novelty_is_error: false,
             end_position_tolerance: 1e-4,
             end_velocity_tolerance: 1e-3,
-            max_limit_correction: 0.05,
+            max_limit_correction: 0.1,
             max_speed_correction: 0.15,
             single_precision_weights: true,
             time_scaling: TimeScaling::Prolong,
