@@ -112,6 +112,14 @@
 //! [`Dmp::end_state`] reports the end error without decoding;
 //! [`Dmp::correct_end_state_in_place`] is the correction without the report (no allocation).
 //!
+//! ## Joint and speed limits
+//! Positions and velocities on the RK4 grid are affine in the weights too, so
+//! [`Dmp::keep_within`] / [`Dmp::keep_within_with`] (no allocation with a reused
+//! [`LimitScratch`]) pull a path that leaves its joint range, or a speed over a velocity limit,
+//! back onto the bound by the smallest weight change with the end state kept (active grid nodes
+//! added worst-first; [`CorrectionMetric::Acceleration`] measures the change by the decoded
+//! acceleration, so it spreads over the motion). Details in the `limits` module source.
+//!
 //! ## Round trip (the numbers the issue asks for)
 //! **Real time-optimal trajectories** (the primary test set: what the planner encodes): 1020
 //! torque-limited time-optimal trajectories of the IRB1100 from the tomp ground-truth dataset

@@ -47,9 +47,14 @@
 //! analytic gradients and L-BFGS (argmin), optionally on a random subset of the data.
 //!
 //! # Prediction
-//! A single-query mean costs `m d` kernel terms, `m` exponentials and one `m x p` product with
-//! `alpha` stored row-major (inner loop contiguous over outputs), in a caller-owned
-//! [`PredictScratch`]; it allocates nothing. Batches run in parallel with rayon.
+//! A single-query mean costs `m d` kernel terms, `m` exponentials ([`kernel::exp_neg`], which
+//! the compiler vectorises) and one `m x p` product with `alpha` stored row-major (inner loop
+//! contiguous over outputs, eight rows per pass), in a caller-owned [`PredictScratch`]; it
+//! allocates nothing. Batches run in parallel with rayon. At the paper's shape (n = 36,864,
+//! m = 8,500, d = 13, p = 181) on the 2-core development VM, idle: fit 73.5 s (whitened, the
+//! default) or 64.7 s (direct), peak memory 1.5 / 1.3 GB, one mean 0.46 ms with f64 weights and
+//! 0.27-0.29 ms with [`SparseGp::set_single_precision_weights`] (`examples/paper_scale.rs`,
+//! BENCHMARKS.md).
 //!
 //! # Example
 //! ```

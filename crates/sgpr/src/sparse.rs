@@ -187,13 +187,13 @@ impl SparseGp {
 
     /// Use a single-precision copy of the weights for the mean (`true`) or the f64 weights
     /// (`false`, the default after fitting). The m x p product is memory-bound (12.3 MB per
-    /// query in f64 at paper scale); f32 halves the bytes. Partial sums over four basis points
+    /// query in f64 at paper scale); f32 halves the bytes. Partial sums over eight basis points
     /// are formed in f32 and accumulated in f64, so each output carries an extra absolute error
-    /// of at most about `6 * 2^-24 sum_a |k_a alpha_aj|`.
+    /// of at most about `7 * 2^-24 sum_a |k_a alpha_aj|`.
     /// Variance prediction is unaffected. The choice is not serialised: call this again after
     /// deserialising a model. Measured at the paper's shape (m = 8500, p = 181, random smooth
-    /// outputs): max deviation from the f64 mean 2e-7 output standard deviations, latency
-    /// 0.33 ms vs 0.46 ms, see `notes/bench-sgpr-2.md`.
+    /// outputs, idle machine): max deviation from the f64 mean 3e-7 output standard deviations,
+    /// latency 0.27-0.29 ms vs 0.46 ms (BENCHMARKS.md, sgpr, session 3).
     pub fn set_single_precision_weights(&mut self, on: bool) {
         self.core.set_single_precision(on);
     }
