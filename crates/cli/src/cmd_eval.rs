@@ -191,6 +191,9 @@ pub struct QueryResult {
     /// Shipped plan: relative speed overshoot removed from the predicted path.
     #[serde(default = "nan", deserialize_with = "f64_or_nan")]
     pub speed_correction: f64,
+    /// Shipped plan: peak torque utilisation before the torque correction (0: it did not run).
+    #[serde(default = "nan", deserialize_with = "f64_or_nan")]
+    pub torque_correction: f64,
     /// Plan scaled to the torque limit both ways ([`TimeScaling::ToLimit`]): duration (s), NaN
     /// when refused.
     #[serde(default = "nan", deserialize_with = "f64_or_nan")]
@@ -797,6 +800,7 @@ pub fn plan_references(planner: &Planner, refs: &[Reference]) -> Result<Vec<Quer
             limit_peak_utilization: f64::NAN,
             limit_correction: f64::NAN,
             speed_correction: f64::NAN,
+            torque_correction: f64::NAN,
             plan_cpu_us: f64::NAN,
             plan_duration: f64::NAN,
             plan_peak_utilization: f64::NAN,
@@ -820,6 +824,7 @@ pub fn plan_references(planner: &Planner, refs: &[Reference]) -> Result<Vec<Quer
                 q.time_scaling = out.time_scaling;
                 q.limit_correction = out.limit_correction;
                 q.speed_correction = out.speed_correction;
+                q.torque_correction = out.torque_correction;
                 q.novelty = out.novelty;
                 q.flagged = !out.warnings.is_empty();
             }

@@ -361,7 +361,7 @@ mod types;
 pub use decode::{DecodeOptions, DecodeScratch, Decoder, SampleMut};
 pub use encode::{EndCorrection, EndState};
 pub use error::Error;
-pub use limits::{CorrectionMetric, LimitCorrection, LimitScratch, PathLimits};
+pub use limits::{CorrectionMetric, LimitCorrection, LimitScratch, NodeBound, PathLimits};
 pub use model::Dmp;
 pub use settings::{Centres, FitMethod, FitSettings, Phase, RowScale, Settings, TimeScale};
 pub use types::{Demo, Primitive, Trajectory, Weights};

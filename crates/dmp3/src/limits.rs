@@ -39,6 +39,10 @@ pub struct LimitCorrection {
     pub max_velocity_excess: f64,
     /// Largest relative speed excess left after the correction, on the RK4 grid.
     pub velocity_residual: f64,
+    /// Largest violation of a [`NodeBound`] before the correction (its units), 0 if none.
+    pub max_node_excess: f64,
+    /// Largest violation of a [`NodeBound`] left after the correction.
+    pub node_residual: f64,
 }
 
 /// What "smallest change" means in [`Dmp::keep_within`].
@@ -67,6 +71,25 @@ pub struct LimitScratch {
     tmp: Vec<f64>,
 }
 
+impl LimitScratch {
+    /// Buffers sized for `n_basis` basis functions and up to `max_nodes` active nodes, so that
+    /// not even the first call grows them.
+    pub fn with_capacity(n_basis: usize, max_nodes: usize) -> Self {
+        let r = 3 + max_nodes;
+        Self {
+            rows: Vec::with_capacity(r * n_basis),
+            rhs: Vec::with_capacity(r),
+            active: Vec::with_capacity(max_nodes),
+            chol: Vec::with_capacity(r * (r + 1) / 2),
+            w0: Vec::with_capacity(n_basis),
+            r: Vec::with_capacity(n_basis),
+            dw: Vec::with_capacity(n_basis),
+            z: Vec::with_capacity(r),
+            tmp: Vec::with_capacity(r),
+        }
+    }
+}
+
 /// Bounds for [`Dmp::keep_within`].
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub struct PathLimits<'a> {
@@ -86,6 +109,26 @@ pub struct PathLimits<'a> {
     pub max_nodes: usize,
     /// The norm of the change that is minimised.
     pub metric: CorrectionMetric,
+    /// Extra bounds at single instants (empty: none), e.g. the acceleration window a torque
+    /// limit allows there, linearised by the caller.
+    pub node_bounds: &'a [NodeBound],
+}
+
+/// A bound on one joint's decoded position, velocity or acceleration at one instant, for
+/// [`PathLimits::node_bounds`]. Values in physical units at \(\tau = 1\); an infinite side is no
+/// bound.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct NodeBound {
+    /// Joint index.
+    pub joint: usize,
+    /// Normalised time \(s = t / T\) in [0, 1] (taken at the nearest RK4 grid node).
+    pub s: f64,
+    /// 0: position (rad), 1: velocity (rad/s), 2: acceleration (rad/s^2).
+    pub derivative: usize,
+    /// Lower bound.
+    pub lower: f64,
+    /// Upper bound (>= lower).
+    pub upper: f64,
 }
 
 impl Dmp {
@@ -112,6 +155,7 @@ impl Dmp {
                 velocity_guard: 0.0,
                 max_nodes,
                 metric: CorrectionMetric::Weights,
+                node_bounds: &[],
             },
         )
     }
@@ -128,9 +172,11 @@ impl Dmp {
         self.keep_within_with(prim, limits, &mut LimitScratch::default())
     }
 
-    /// [`Dmp::keep_within`] with caller-owned buffers: after the first call with a scratch (and
-    /// the first use of the acceleration metric per [`Dmp`]) it allocates nothing for the same
-    /// `max_nodes` and basis size (tested with a counting allocator).
+    /// [`Dmp::keep_within`] with caller-owned buffers: with a scratch from
+    /// [`LimitScratch::with_capacity`] (or after the first call with one) it allocates nothing
+    /// for the same `max_nodes` and basis size (tested with a counting allocator); the
+    /// acceleration metric is built with the codec for the default duration time scale (else on
+    /// first use per response).
     pub fn keep_within_with(
         &self,
         prim: &mut Primitive,
@@ -172,6 +218,21 @@ impl Dmp {
         }
         if limits.max_nodes == 0 {
             return Err(bad("max_nodes", 0.0, "must be > 0"));
+        }
+        for b in limits.node_bounds {
+            let ok = b.joint < nj
+                && b.derivative <= 2
+                && (0.0..=1.0).contains(&b.s)
+                && !b.lower.is_nan()
+                && !b.upper.is_nan()
+                && b.lower <= b.upper;
+            if !ok {
+                return Err(bad(
+                    "node_bounds",
+                    b.joint as f64,
+                    "each bound needs joint < joints, derivative <= 2, s in [0, 1], lower <= upper",
+                ));
+            }
         }
         if let Some(v) = limits.max_velocity
             && let Some(&bad_v) = v.iter().find(|v| !(**v > 0.0 && v.is_finite()))
@@ -228,7 +289,9 @@ impl Dmp {
             let e0 = y0 - g;
             let kj = self.kappa(y0, g, prim.duration);
             // Derivative d (0: position, 1: velocity) at node k, and its scale to physical units.
-            let scale = |d: usize| if d == 0 { 1.0 } else { inv_t };
+            let scale = |d: usize| inv_t.powi(d as i32);
+            let node_of = |s: f64| ((s * n as f64).round() as usize).min(n);
+            let bounds = || limits.node_bounds.iter().filter(move |b| b.joint == j);
             let value = |w: &[f64], k: usize, d: usize| {
                 let mut acc = e0 * resp.at(k, d, m);
                 for (a, wa) in w.iter().enumerate() {
@@ -265,6 +328,15 @@ impl Dmp {
                         }
                     }
                 }
+                for b in bounds() {
+                    let (k, d) = (node_of(b.s), b.derivative);
+                    let v = value(w, k, d);
+                    if v > b.upper {
+                        consider(k, d, v - b.upper, b.upper.abs().max(1e-9), b.upper);
+                    } else if v < b.lower {
+                        consider(k, d, b.lower - v, b.lower.abs().max(1e-9), b.lower);
+                    }
+                }
                 best
             };
             let excess = |w: &[f64]| {
@@ -279,15 +351,21 @@ impl Dmp {
                         v = v.max((value(w, k, 1).abs() - vd) / vm);
                     }
                 }
-                (p.max(0.0), v.max(0.0))
+                let mut e = 0.0f64;
+                for b in bounds() {
+                    let v = value(w, node_of(b.s), b.derivative);
+                    e = e.max(v - b.upper).max(b.lower - v);
+                }
+                (p.max(0.0), v.max(0.0), e)
             };
             if worst(prim.weights.joint(j), &[]).is_none() {
                 continue;
             }
-            let (p0, v0) = excess(prim.weights.joint(j));
+            let (p0, v0, e0_nodes) = excess(prim.weights.joint(j));
             out.joints += 1;
             out.max_excursion = out.max_excursion.max(p0);
             out.max_velocity_excess = out.max_velocity_excess.max(v0);
+            out.max_node_excess = out.max_node_excess.max(e0_nodes);
             active.clear();
             w0.clear();
             w0.extend_from_slice(prim.weights.joint(j));
@@ -343,7 +421,8 @@ impl Dmp {
             for (a, b) in w.iter().zip(w0.iter()) {
                 out.max_weight_change = out.max_weight_change.max((a - b).abs());
             }
-            let (p1, v1) = excess(w);
+            let (p1, v1, e1) = excess(w);
+            out.node_residual = out.node_residual.max(e1);
             out.residual = out.residual.max(p1);
             out.velocity_residual = out.velocity_residual.max(v1);
         }
@@ -406,7 +485,7 @@ fn solve_factored(l: &[f64], b: &[f64], z: &mut Vec<f64>) {
 /// Cholesky factor (lower, row-major) of `R2^T R2 / (n + 1) + ridge I`, `R2` the acceleration
 /// responses of the `m` basis functions at the `n + 1` grid nodes, ridge `1e-9` of the mean
 /// diagonal.
-fn acceleration_metric(data: &[f64], m: usize, n: usize) -> Result<Vec<f64>, Error> {
+pub(crate) fn acceleration_metric(data: &[f64], m: usize, n: usize) -> Result<Vec<f64>, Error> {
     let c = m + 1;
     let mut h = vec![0.0; m * m];
     for k in 0..=n {

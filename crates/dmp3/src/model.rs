@@ -308,7 +308,11 @@ impl Dmp {
             fixed: None,
         };
         if settings.time_scale == TimeScale::Duration {
-            dmp.fixed = Some(dmp.compute_response(settings.p)?);
+            let r = dmp.compute_response(settings.p)?;
+            // The limit correction's metric, built here so that no correction allocates it.
+            let g = crate::limits::acceleration_metric(&r.data, r.m, r.n)?;
+            let _ = r.acc_metric.set(g);
+            dmp.fixed = Some(r);
         }
         Ok(dmp)
     }

@@ -227,6 +227,7 @@ fn limit_and_speed_correction_with_a_reused_scratch_allocates_nothing() {
         velocity_guard: 2e-3,
         max_nodes: 24,
         metric: CorrectionMetric::Acceleration,
+        node_bounds: &[],
     };
     let mut scratch = LimitScratch::default();
     let mut prim = base.clone();

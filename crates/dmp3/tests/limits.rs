@@ -169,6 +169,7 @@ fn speed_over_its_limit_is_capped_with_the_end_state_kept() {
                 velocity_guard: 1e-3,
                 max_nodes: 40,
                 metric: tomp_dmp3::CorrectionMetric::Acceleration,
+                node_bounds: &[],
             },
         )
         .unwrap();
@@ -198,6 +199,7 @@ fn speed_over_its_limit_is_capped_with_the_end_state_kept() {
                 velocity_guard: 0.0,
                 max_nodes: 4,
                 metric: tomp_dmp3::CorrectionMetric::Acceleration,
+                node_bounds: &[],
             },
         )
         .unwrap_err();
@@ -237,6 +239,7 @@ fn the_acceleration_metric_bends_the_path_less_than_the_weight_metric() {
                     velocity_guard: 0.0,
                     max_nodes: 12,
                     metric,
+                    node_bounds: &[],
                 },
             )
             .unwrap();
@@ -258,4 +261,69 @@ fn the_acceleration_metric_bends_the_path_less_than_the_weight_metric() {
         changes[1],
         changes[0]
     );
+}
+
+#[test]
+fn an_acceleration_bound_at_one_instant_is_met_with_the_end_state_kept() {
+    use tomp_dmp3::{CorrectionMetric, NodeBound, PathLimits};
+    let dmp = Dmp::new(Settings::default()).unwrap();
+    let traj = cruise(2.0, 0.5, 0.15);
+    let mut prim = dmp.encode(&Demo::from_trajectory(&traj)).unwrap();
+    let before = dmp.decode(&prim, &DecodeOptions::default()).unwrap();
+    // The acceleration peak of the ramp-up, capped 10 % lower there (as a torque limit would).
+    let k = (0..before.len() / 2)
+        .max_by(|&a, &b| before.qdd[a].total_cmp(&before.qdd[b]))
+        .unwrap();
+    let t_f = before.times[before.len() - 1];
+    let cap = 0.9 * before.qdd[k];
+    let bound = NodeBound {
+        joint: 0,
+        s: before.times[k] / t_f,
+        derivative: 2,
+        lower: f64::NEG_INFINITY,
+        upper: cap,
+    };
+    let r = dmp
+        .keep_within(
+            &mut prim,
+            &PathLimits {
+                lower: &[-10.0],
+                upper: &[10.0],
+                guard: 0.0,
+                max_velocity: None,
+                velocity_guard: 0.0,
+                max_nodes: 8,
+                metric: CorrectionMetric::Acceleration,
+                node_bounds: &[bound],
+            },
+        )
+        .unwrap();
+    assert!(
+        (r.max_node_excess - 0.1 * before.qdd[k]).abs() < 0.02 * before.qdd[k],
+        "{r:?}"
+    );
+    assert!(r.node_residual < 1e-6 * cap, "{r:?}");
+    let after = dmp.decode(&prim, &DecodeOptions::default()).unwrap();
+    // At the sample (which the grid node is within a grid step of) the cap holds to a percent.
+    assert!(after.qdd[k] <= cap * 1.01, "{} > {cap}", after.qdd[k]);
+    let last = after.len() - 1;
+    assert!((after.q_at(last, 0) - before.q_at(last, 0)).abs() < 1e-9);
+    assert!(after.qd[last].abs() < 1e-6);
+    // Bad bounds are errors that name the field.
+    let e = dmp
+        .keep_within(
+            &mut prim,
+            &PathLimits {
+                lower: &[-10.0],
+                upper: &[10.0],
+                guard: 0.0,
+                max_velocity: None,
+                velocity_guard: 0.0,
+                max_nodes: 8,
+                metric: CorrectionMetric::Acceleration,
+                node_bounds: &[NodeBound { joint: 3, ..bound }],
+            },
+        )
+        .unwrap_err();
+    assert!(e.to_string().contains("node_bounds"), "{e}");
 }

@@ -8,7 +8,7 @@ use serde::{Deserialize, Serialize};
 use std::path::Path;
 use std::time::Instant;
 use tomp_dmp3::{
-    CorrectionMetric, DecodeOptions, Dmp, LimitScratch, PathLimits, Primitive, Weights,
+    CorrectionMetric, DecodeOptions, Dmp, LimitScratch, NodeBound, PathLimits, Primitive, Weights,
 };
 use tomp_dynamics::{Data, Friction, Model};
 use tomp_sgpr::PredictScratch;
@@ -73,6 +73,18 @@ pub struct PlanSettings {
     /// the time scaling. Default 0.15.
     #[serde(default = "max_speed_correction")]
     pub max_speed_correction: f64,
+    /// Largest relative torque excess over the time-scaling goal (`1 + torque_margin`, or
+    /// `target_utilization` with [`TimeScaling::ToLimit`]) that the planner first tries to
+    /// remove by changing the weights (>= 0; 0 disables): at every sample over the goal the
+    /// torque is linearised as `M_jj(q) Delta qdd_j`, giving an acceleration bound there, and the
+    /// smallest acceleration-norm weight change meets those bounds with the end state, the
+    /// duration, the joint limits and the speed limits kept (two passes, each re-decoded and
+    /// checked with full RNEA; a change that does not lower the peak is undone). What is left is
+    /// removed by the time scaling as before. A torque-limited time-optimal motion saturates one
+    /// joint at a time, so a predicted spike on a joint with slack elsewhere costs a uniform
+    /// slow-down of the whole motion otherwise. Default 0.5.
+    #[serde(default = "max_torque_correction")]
+    pub max_torque_correction: f64,
     /// The GP mean reads single-precision copies of its weights (f32 partial sums, f64
     /// accumulation): the m x k product is bound by memory bandwidth and f32 halves the bytes.
     /// Measured on the 4.1 model (m = 8,500, k = 92): plan CPU time 599 -> 498 µs median, planned
@@ -112,6 +124,16 @@ fn max_correction() -> f64 {
 fn max_speed_correction() -> f64 {
     0.15
 }
+
+fn max_torque_correction() -> f64 {
+    0.5
+}
+
+/// The torque correction aims this far (utilisation) under the time-scaling goal.
+const TORQUE_GUARD: f64 = 0.01;
+
+/// Passes of the torque correction.
+const TORQUE_PASSES: usize = 2;
 
 /// Relative guard under the velocity limits used by the speed correction.
 const SPEED_GUARD: f64 = 2e-3;
@@ -154,6 +176,7 @@ impl Default for PlanSettings {
             end_velocity_tolerance: 1e-3,
             max_limit_correction: 0.1,
             max_speed_correction: 0.15,
+            max_torque_correction: 0.5,
             single_precision_weights: true,
             time_scaling: TimeScaling::Prolong,
             target_utilization: 1.0,
@@ -197,6 +220,9 @@ impl PlanSettings {
         }
         if !(self.max_speed_correction.is_finite() && self.max_speed_correction >= 0.0) {
             return bad("max_speed_correction", "must be finite and >= 0");
+        }
+        if !(self.max_torque_correction.is_finite() && self.max_torque_correction >= 0.0) {
+            return bad("max_torque_correction", "must be finite and >= 0");
         }
         if !(self.min_time_scaling > 0.0 && self.min_time_scaling <= 1.0) {
             return bad("min_time_scaling", "must be in (0, 1]");
@@ -402,6 +428,10 @@ pub struct PlanOutput {
     /// [`PlanSettings::max_speed_correction`]).
     #[serde(default)]
     pub speed_correction: f64,
+    /// Peak torque utilisation of the predicted path before the torque correction, when the
+    /// correction ran (0: it did not, see [`PlanSettings::max_torque_correction`]).
+    #[serde(default)]
+    pub torque_correction: f64,
     /// Novelty in [0, 1] (NaN with [`NoveltyMode::Off`]).
     pub novelty: f64,
     /// Predictive standard deviation of the duration (s), with [`NoveltyMode::Variance`].
@@ -436,6 +466,10 @@ pub struct PlanScratch {
     dec: tomp_dmp3::Trajectory,
     dec_scratch: tomp_dmp3::DecodeScratch,
     limits: LimitScratch,
+    /// Acceleration bounds of the torque correction.
+    bounds: Vec<NodeBound>,
+    /// Weights before the torque correction (restored if it does not help).
+    backup: Vec<f64>,
 }
 
 /// The learned planner: one per model, shared by any number of threads (it is `Sync`), each
@@ -589,7 +623,9 @@ impl Planner {
             rigid,
             split: TorqueSplit::new(d, cap),
             dec_scratch: tomp_dmp3::DecodeScratch::new(d),
-            limits: LimitScratch::default(),
+            limits: LimitScratch::with_capacity(self.model.dmp.n_basis, CORRECTION_NODES),
+            bounds: Vec::with_capacity(cap * d),
+            backup: Vec::with_capacity(d * self.model.dmp.n_basis),
             dec: tomp_dmp3::Trajectory {
                 n_joints: d,
                 times: reserve(cap),
@@ -634,6 +670,7 @@ impl Planner {
             end_velocity: f64::NAN,
             limit_correction: 0.0,
             speed_correction: 0.0,
+            torque_correction: 0.0,
             novelty: f64::NAN,
             duration_std: None,
             warnings: Warnings::default(),
@@ -723,6 +760,51 @@ impl Planner {
             lower: self.robot.lower[j],
             upper: self.robot.upper[j],
         })
+    }
+
+    /// Acceleration bounds into `s.bounds`: at every sample where |tau_j| > `target` tau_max_j,
+    /// the acceleration of joint j that brings it to the target with the torque linearised as
+    /// `M_jj(q) Delta qdd_j` (the other joints' accelerations and the velocity terms held).
+    fn torque_bounds(&self, s: &mut PlanScratch, tau: &[f64], target: f64) {
+        let d = self.model.dof;
+        let k = s.dec.times.len();
+        s.bounds.clear();
+        let Some(&t_f) = s.dec.times.last() else {
+            return;
+        };
+        if t_f <= 0.0 {
+            return;
+        }
+        for i in 0..k {
+            let row = &tau[i * d..(i + 1) * d];
+            if !row
+                .iter()
+                .zip(&self.tau_max)
+                .any(|(t, m)| t.abs() > target * m)
+            {
+                continue;
+            }
+            let mm = tomp_dynamics::crba(&s.full, &mut s.data, &s.dec.q[i * d..(i + 1) * d]);
+            for j in 0..d {
+                let (t, lim) = (row[j], target * self.tau_max[j]);
+                if t.abs() <= lim || mm[(j, j)] <= 0.0 {
+                    continue;
+                }
+                let a = s.dec.qdd[i * d + j] + (t.signum() * lim - t) / mm[(j, j)];
+                let (lower, upper) = if t > 0.0 {
+                    (f64::NEG_INFINITY, a)
+                } else {
+                    (a, f64::INFINITY)
+                };
+                s.bounds.push(NodeBound {
+                    joint: j,
+                    s: (s.dec.times[i] / t_f).clamp(0.0, 1.0),
+                    derivative: 2,
+                    lower,
+                    upper,
+                });
+            }
+        }
     }
 
     /// Peak of |qd_j| / qd_max_j over the decoded samples.
@@ -925,6 +1007,7 @@ impl Planner {
                     velocity_guard: SPEED_GUARD,
                     max_nodes: CORRECTION_NODES,
                     metric: CorrectionMetric::Acceleration,
+                    node_bounds: &[],
                 },
                 &mut s.limits,
             )?;
@@ -946,6 +1029,46 @@ impl Planner {
             TimeScaling::Prolong => (allowed, 1.0),
             TimeScaling::ToLimit => (st.target_utilization, st.min_time_scaling),
         };
+        out.torque_correction = 0.0;
+        if peak > goal && peak <= goal * (1.0 + st.max_torque_correction) {
+            out.torque_correction = peak;
+            for _ in 0..TORQUE_PASSES {
+                self.torque_bounds(s, &out.trajectory.tau, goal - TORQUE_GUARD);
+                if s.bounds.is_empty() {
+                    break;
+                }
+                s.backup.clear();
+                s.backup.extend_from_slice(&out.primitive.weights.data);
+                let speed = (vpeak <= 1.0 + st.max_speed_correction).then_some(&self.qd_max[..]);
+                self.dmp.keep_within_with(
+                    &mut out.primitive,
+                    &PathLimits {
+                        lower: &self.robot.lower,
+                        upper: &self.robot.upper,
+                        guard: LIMIT_GUARD,
+                        max_velocity: speed,
+                        velocity_guard: SPEED_GUARD,
+                        max_nodes: CORRECTION_NODES,
+                        metric: CorrectionMetric::Acceleration,
+                        node_bounds: &s.bounds,
+                    },
+                    &mut s.limits,
+                )?;
+                self.decode(&out.primitive, 1.0, s)?;
+                let (p, jt, vp) = self.full_check(s, &mut out.trajectory.tau);
+                if p >= peak || self.position_violation(s).is_some() {
+                    // No better (the linearisation failed): back to the weights before.
+                    out.primitive.weights.data.copy_from_slice(&s.backup);
+                    self.decode(&out.primitive, 1.0, s)?;
+                    (peak, joint, vpeak) = self.full_check(s, &mut out.trajectory.tau);
+                    break;
+                }
+                (peak, joint, vpeak) = (p, jt, vp);
+                if peak <= goal {
+                    break;
+                }
+            }
+        }
         let off_target = st.time_scaling == TimeScaling::ToLimit
             && (peak > goal || peak < goal * (1.0 - 2.0 * st.scaling_tolerance));
         if peak > allowed || vpeak > 1.0 || off_target {

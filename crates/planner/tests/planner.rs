@@ -220,7 +220,8 @@ fn every_planned_trajectory_is_within_the_margin_and_ends_at_rest() {
         check_trajectory(q, &out, 1.0);
         if loose.peak_torque_utilization > 1.0 {
             tight += 1;
-            assert!(out.time_scaling > 1.0);
+            // Brought within by the torque correction (weights), the time scaling, or both.
+            assert!(out.time_scaling > 1.0 || out.torque_correction > 1.0);
         }
     }
     eprintln!("prolonged at 5%: {prolonged}/40, needed prolonging at 0%: {tight}/40");

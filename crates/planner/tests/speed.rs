@@ -91,3 +91,60 @@ fn a_speed_overshoot_is_corrected_instead_of_prolonging_the_motion() {
     }
     assert!(checked >= 3, "only {checked} speed-bound test queries");
 }
+
+#[test]
+fn a_torque_spike_is_corrected_before_the_motion_is_prolonged() {
+    let (model, _) = common::trained();
+    // A tight margin so that the stand-in motions are over their torque goal.
+    let settings = |max_torque_correction: f64| PlanSettings {
+        torque_margin: 0.0,
+        max_torque_correction,
+        ..Default::default()
+    };
+    let corrected = Planner::from_trained(model.clone())
+        .unwrap()
+        .with_settings(settings(0.5))
+        .unwrap();
+    let plain = Planner::from_trained(model.clone())
+        .unwrap()
+        .with_settings(settings(0.0))
+        .unwrap();
+    let (mut over, mut shorter) = (0, 0);
+    for q in common::queries(40, 9) {
+        let (Ok(a), Ok(b)) = (corrected.plan(&q), plain.plan(&q)) else {
+            continue;
+        };
+        assert!(a.peak_torque_utilization <= 1.0 + 1e-9 && b.peak_torque_utilization <= 1.0 + 1e-9);
+        assert_eq!(b.torque_correction, 0.0);
+        // Torque-bound plans within the correction's range (the others are prolonged as before).
+        if b.time_scaling <= 1.0 || a.torque_correction == 0.0 {
+            continue;
+        }
+        over += 1;
+        assert!(
+            a.torque_correction > 1.0 && a.torque_correction <= 1.5,
+            "{}",
+            a.torque_correction
+        );
+        // Never meaningfully longer (a change that does not lower the peak is undone) ...
+        assert!(
+            a.duration <= b.duration * 1.002,
+            "{} > {}",
+            a.duration,
+            b.duration
+        );
+        if a.duration < 0.99 * b.duration {
+            shorter += 1;
+        }
+        let d = a.trajectory.dof;
+        let k = a.trajectory.len() - 1;
+        for j in 0..d {
+            assert!((a.trajectory.q[k * d + j] - q.q_goal[j]).abs() < 1e-4);
+        }
+    }
+    // ... and shorter by more than 1 % on some.
+    assert!(
+        over >= 3 && shorter >= 1,
+        "{over} over the limit, {shorter} shortened"
+    );
+}
