@@ -40,6 +40,14 @@
 //!    overshoots above [`PlanSettings::max_speed_correction`] are left to the time scaling. On
 //!    the 4.1 test set this took the mean sub-optimality after prolong from 2.27 % (uniform
 //!    slow-down for every speed overshoot, path correction in the weight norm) to 0.92 %.
+//!    **Torque correction**: where the full-RNEA check (step 5) finds the torque over the
+//!    time-scaling goal by at most [`PlanSettings::max_torque_correction`], the torque at each
+//!    offending sample is linearised as \(\Delta\tau_j \approx M_{jj}(q)\,\Delta\ddot q_j\), which
+//!    bounds \(\ddot q_j\) there, and the same least-squares correction meets those bounds too
+//!    (two passes, each re-decoded and re-checked; undone if the peak does not drop). A
+//!    time-optimal motion saturates one joint at a time, so a predicted spike elsewhere would
+//!    otherwise slow the whole motion: on the 4.1 test set 0.92 -> 0.67 % mean sub-optimality
+//!    after prolong, and 1.94 -> 0.68 % when scaling to the nominal limit.
 //! 5. **Torque check**: full RNEA (tomp-dynamics, payload \(\mu\) as a point mass at the model's
 //!    payload centre of mass, exact-sign Coulomb plus viscous friction) at every sample:
 //!    utilisation \(u = \max_{k,j} |\tau_{kj}|/\tau_{j}^{max}\).

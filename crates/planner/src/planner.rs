@@ -866,7 +866,9 @@ impl Planner {
     /// Pipeline: input checks -> GP mean (eq. 4) -> primitive with the query's start and goal ->
     /// terminal correction -> decode at the control rate -> a path slightly over a joint limit
     /// or a speed slightly over a velocity limit: smallest weight change that removes it (end
-    /// state kept), re-decode -> full RNEA at every sample -> if the
+    /// state kept), re-decode -> full RNEA at every sample -> torque slightly over the goal:
+    /// linearised acceleration bounds met by the same correction, re-decode and full RNEA
+    /// (twice at most) -> if the
     /// torque (beyond the margin) or a velocity limit is violated: smallest time scaling from
     /// the exact torque split, re-decode at that scaling and full RNEA again -> position-limit
     /// and end-state checks.
