@@ -18,7 +18,9 @@
 //! to its limit) until none is left. Because the correction is a smooth combination of basis
 //! responses, the corrected path stays smooth and rests at the goal; since the end position is
 //! kept, the distance is covered in the same time, so capping a speed peak raises the speed
-//! elsewhere (the caller re-checks torque).
+//! elsewhere (the caller re-checks torque). [`NodeBound`]s add bounds on the position, velocity
+//! or acceleration (rows \(\kappa_j r''_a(s_k) / T^2\)) of one joint at single instants, e.g. the
+//! acceleration a torque limit allows there.
 
 use crate::decode::dot;
 use crate::{Dmp, Error, Primitive};
