@@ -1,5 +1,6 @@
-//! The speed correction: a prediction slightly over a velocity limit is fixed by changing its
-//! weights (same duration, end state kept) instead of slowing the whole motion down.
+//! The speed and torque corrections: a prediction slightly over a velocity or torque limit is
+//! fixed by changing its weights (same duration, end state kept) instead of slowing the whole
+//! motion down.
 
 mod common;
 
