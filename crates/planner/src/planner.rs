@@ -59,8 +59,10 @@ pub struct PlanSettings {
     /// corrects (rad, >= 0; 0 disables): the weights of that joint are changed by the smallest
     /// change (acceleration norm) that pulls the path back inside (with a 1 mrad guard) and
     /// keeps the end state ([`tomp_dmp3::Dmp::keep_within_with`]); larger excursions are
-    /// [`PlanError::JointLimit`]. Default 0.1 (with the acceleration-norm correction, 0.05 refused 14
-    /// of the 2,025 4.1 test queries, 0.1 none, at the same mean and worst sub-optimality).
+    /// [`PlanError::JointLimit`]. Default 0.2 (with the acceleration-norm correction, 0.05 refused 14
+    /// of the 2,025 4.1 test queries and 0.1 none, at the same mean and worst sub-optimality; 0.1
+    /// still refused 2 of the 2,025 4.2 queries, 0.114 and 0.164 rad over, which 0.2 plans at 1.6
+    /// and 2.2 % sub-optimality).
     #[serde(default = "max_correction")]
     pub max_limit_correction: f64,
     /// Largest relative overshoot of a velocity limit by the predicted path (at tau = 1) that the
@@ -118,7 +120,7 @@ fn min_scaling() -> f64 {
 }
 
 fn max_correction() -> f64 {
-    0.1
+    0.2
 }
 
 fn max_speed_correction() -> f64 {
@@ -174,7 +176,7 @@ impl Default for PlanSettings {
             novelty_is_error: false,
             end_position_tolerance: 1e-4,
             end_velocity_tolerance: 1e-3,
-            max_limit_correction: 0.1,
+            max_limit_correction: 0.2,
             max_speed_correction: 0.15,
             max_torque_correction: 0.5,
             single_precision_weights: true,
