@@ -283,21 +283,18 @@ fn an_acceleration_bound_at_one_instant_is_met_with_the_end_state_kept() {
         lower: f64::NEG_INFINITY,
         upper: cap,
     };
-    let r = dmp
-        .keep_within(
-            &mut prim,
-            &PathLimits {
-                lower: &[-10.0],
-                upper: &[10.0],
-                guard: 0.0,
-                max_velocity: None,
-                velocity_guard: 0.0,
-                max_nodes: 8,
-                metric: CorrectionMetric::Acceleration,
-                node_bounds: &[bound],
-            },
-        )
-        .unwrap();
+    let bounds = [bound];
+    let limits = PathLimits {
+        lower: &[-10.0],
+        upper: &[10.0],
+        guard: 0.0,
+        max_velocity: None,
+        velocity_guard: 0.0,
+        max_nodes: 8,
+        metric: CorrectionMetric::Acceleration,
+        node_bounds: &bounds,
+    };
+    let r = dmp.keep_within(&mut prim, &limits).unwrap();
     assert!(
         (r.max_node_excess - 0.1 * before.qdd[k]).abs() < 0.02 * before.qdd[k],
         "{r:?}"
@@ -314,14 +311,8 @@ fn an_acceleration_bound_at_one_instant_is_met_with_the_end_state_kept() {
         .keep_within(
             &mut prim,
             &PathLimits {
-                lower: &[-10.0],
-                upper: &[10.0],
-                guard: 0.0,
-                max_velocity: None,
-                velocity_guard: 0.0,
-                max_nodes: 8,
-                metric: CorrectionMetric::Acceleration,
                 node_bounds: &[NodeBound { joint: 3, ..bound }],
+                ..limits
             },
         )
         .unwrap_err();

@@ -249,21 +249,7 @@ impl BandQp {
 
     /// `out = P x`.
     fn p_times(&self, x: &[f64], out: &mut [f64]) {
-        let (nb, bw) = (self.nb, self.bw);
-        let w = bw + 1;
-        out.fill(0.0);
-        for i in 0..nb {
-            let j0 = i.saturating_sub(bw);
-            let row = &self.pb[i * w + bw - i..];
-            let mut acc = 0.0;
-            for j in j0..i {
-                acc += row[j] * x[j];
-                out[j] += row[j] * x[i];
-            }
-            out[i] += acc + row[i] * x[i] + self.pu[i] * x[nb];
-            out[nb] += self.pu[i] * x[i];
-        }
-        out[nb] += self.puu * x[nb];
+        bordered_band_times(&self.pb, &self.pu, self.puu, self.nb, self.bw, x, out);
     }
 
     /// Builds `M = P + Σ_r w_r g_r g_rᵀ` (w in `self.rw`) and factors it.
@@ -394,21 +380,7 @@ impl BandQp {
 
     /// `out = M x` with the formed (unfactored) `M`.
     fn m_times(&self, x: &[f64], out: &mut [f64]) {
-        let (nb, bw) = (self.nb, self.bw);
-        let w = bw + 1;
-        out.fill(0.0);
-        for i in 0..nb {
-            let j0 = i.saturating_sub(bw);
-            let row = &self.mb[i * w + bw - i..];
-            let mut acc = 0.0;
-            for j in j0..i {
-                acc += row[j] * x[j];
-                out[j] += row[j] * x[i];
-            }
-            out[i] += acc + row[i] * x[i] + self.mu_b[i] * x[nb];
-            out[nb] += self.mu_b[i] * x[i];
-        }
-        out[nb] += self.muu * x[nb];
+        bordered_band_times(&self.mb, &self.mu_b, self.muu, self.nb, self.bw, x, out);
     }
 
     /// Newton direction for complementarity target `rc` (in `self.t` on entry:
@@ -741,6 +713,34 @@ fn axpy(k: f64, x: &[f64], y: &mut [f64]) {
     for (yi, xi) in y.iter_mut().zip(x) {
         *yi += k * xi;
     }
+}
+
+/// `out = A x` for the symmetric bordered band matrix `A` stored as `band` (lower band, row `i`
+/// at `band[i * (bw + 1) + bw - i + j]` for `j` in `i - bw ..= i`), `border` (the last column,
+/// length `nb`) and `corner` (the last diagonal entry); `x` and `out` have `nb + 1` entries.
+fn bordered_band_times(
+    band: &[f64],
+    border: &[f64],
+    corner: f64,
+    nb: usize,
+    bw: usize,
+    x: &[f64],
+    out: &mut [f64],
+) {
+    let w = bw + 1;
+    out.fill(0.0);
+    for i in 0..nb {
+        let j0 = i.saturating_sub(bw);
+        let row = &band[i * w + bw - i..];
+        let mut acc = 0.0;
+        for j in j0..i {
+            acc += row[j] * x[j];
+            out[j] += row[j] * x[i];
+        }
+        out[i] += acc + row[i] * x[i] + border[i] * x[nb];
+        out[nb] += border[i] * x[i];
+    }
+    out[nb] += corner * x[nb];
 }
 
 #[cfg(test)]

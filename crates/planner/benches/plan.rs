@@ -295,15 +295,6 @@ fn manual_loop(name: &str, planner: &Planner, qs: &[PlanInput]) {
     }
 }
 
-fn query_x(q: &PlanInput) -> Vec<f64> {
-    q.q_start
-        .iter()
-        .chain(&q.q_goal)
-        .copied()
-        .chain([q.payload])
-        .collect()
-}
-
 /// Prediction accuracy against the stand-in ground truth on 300 fresh test queries: the
 /// duration's relative error, and the weights' error in units of each weight's spread (standard
 /// deviation of the true weights over the test queries), for the uncompressed model (the GP's
@@ -331,7 +322,7 @@ fn accuracy(full: &TrainedModel, pca: &TrainedModel, qs: &[PlanInput]) {
         prim.y_init.copy_from_slice(&q.q_start);
         prim.goal.copy_from_slice(&q.q_goal);
         truth.extend_from_slice(&prim.weights.data);
-        let x = query_x(q);
+        let x = q.query();
         let a = full.predict_mean(&x).unwrap();
         let b = pca.predict_mean(&x).unwrap();
         rel.push((b[nw] - r.duration) / r.duration);
@@ -382,7 +373,7 @@ fn gp_alone(name: &str, model: &TrainedModel, qs: &[PlanInput]) {
     let mut y = vec![0.0; gp.n_outputs()];
     let mut cpu = Vec::with_capacity(qs.len());
     for q in qs {
-        let x = query_x(q);
+        let x = q.query();
         let c0 = thread_cpu_time();
         gp.predict_mean_into(&x, &mut gs, &mut y).unwrap();
         cpu.push((thread_cpu_time() - c0) * 1e6);
@@ -484,7 +475,7 @@ fn bench(c: &mut Criterion) {
         },
     );
     // Baselines: the pieces alone.
-    let xs: Vec<Vec<f64>> = qs.iter().map(query_x).collect();
+    let xs: Vec<Vec<f64>> = qs.iter().map(PlanInput::query).collect();
     for (name, m) in [
         (format!("PCA k = {k}"), planner.model()),
         (format!("PCA k = {K_REAL}"), real.model()),

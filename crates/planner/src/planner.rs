@@ -244,6 +244,17 @@ pub struct PlanInput {
     pub payload: f64,
 }
 
+impl PlanInput {
+    /// The GP's query vector `x = (q_start, q_goal, payload)`, length `2 dof + 1`.
+    pub fn query(&self) -> Vec<f64> {
+        let mut x = Vec::with_capacity(self.q_start.len() + self.q_goal.len() + 1);
+        x.extend_from_slice(&self.q_start);
+        x.extend_from_slice(&self.q_goal);
+        x.push(self.payload);
+        x
+    }
+}
+
 /// Non-fatal findings of a plan.
 #[derive(Clone, Copy, Debug, Default, PartialEq, Eq, Serialize, Deserialize)]
 pub struct Warnings {

@@ -29,15 +29,6 @@ fn train_noise(
     train(&dataset(6, 1), RobotSpec::from_urdf(IRB), "test", &s).expect("train")
 }
 
-fn x_of(q: &tomp_planner::PlanInput) -> Vec<f64> {
-    q.q_start
-        .iter()
-        .chain(&q.q_goal)
-        .copied()
-        .chain([q.payload])
-        .collect()
-}
-
 /// Per-output spread of the uncompressed predictions over the test queries (the scale the
 /// errors are measured in).
 fn spread(ys: &[Vec<f64>]) -> Vec<f64> {
@@ -76,13 +67,13 @@ fn all_components_reproduce_the_uncompressed_prediction() {
     let qs = queries(40, 21);
     let yf: Vec<Vec<f64>> = qs
         .iter()
-        .map(|q| full.predict_mean(&x_of(q)).unwrap())
+        .map(|q| full.predict_mean(&q.query()).unwrap())
         .collect();
     let sd = spread(&yf);
     let mut worst = 0.0f64;
     for q in &qs {
-        let a = full.predict_mean(&x_of(q)).unwrap();
-        let b = all.predict_mean(&x_of(q)).unwrap();
+        let a = full.predict_mean(&q.query()).unwrap();
+        let b = all.predict_mean(&q.query()).unwrap();
         for j in 0..a.len() {
             worst = worst.max((a[j] - b[j]).abs() / sd[j]);
         }
@@ -134,12 +125,12 @@ fn default_compression_meets_its_tolerance() {
     let qs = queries(60, 22);
     let yf: Vec<Vec<f64>> = qs
         .iter()
-        .map(|q| full.predict_mean(&x_of(q)).unwrap())
+        .map(|q| full.predict_mean(&q.query()).unwrap())
         .collect();
     let sd = spread(&yf);
     let (mut ss, mut cnt) = (0.0, 0usize);
     for (q, a) in qs.iter().zip(&yf) {
-        let b = pca.predict_mean(&x_of(q)).unwrap();
+        let b = pca.predict_mean(&q.query()).unwrap();
         assert!((a[180] - b[180]).abs() < 1e-9 * a[180], "duration differs");
         for j in 0..180 {
             ss += ((a[j] - b[j]) / sd[j]).powi(2);
@@ -198,7 +189,7 @@ fn novelty_is_one_minus_the_largest_kernel_correlation() {
         .collect();
     let ls = &model.gp.hyperparameters().kernel.length_scales;
     for q in queries(6, 23) {
-        let x = x_of(&q);
+        let x = q.query();
         let best = model
             .gp
             .inducing_indices()
