@@ -220,6 +220,7 @@ mod model;
 mod reduced;
 mod settings;
 mod solver;
+mod sparse;
 mod trajectory;
 
 pub use batch::{Query, solve_batch};

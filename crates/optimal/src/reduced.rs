@@ -30,7 +30,7 @@
 #![allow(clippy::needless_range_loop)]
 
 use crate::bandqp::{BandQp, QpStatus, Tolerances};
-use clarabel::algebra::CscMatrix;
+use crate::sparse::Csc;
 
 /// Warm start of each QP of an SQP attempt after the first: the interior point starts at the
 /// current iterate (θ = 0) with the previous QP's multipliers, slacks and multipliers raised to
@@ -98,14 +98,7 @@ impl Reduced {
     }
 
     /// Builds the pattern-dependent data for the QP shape and the given A pattern.
-    fn build(
-        &mut self,
-        nv: usize,
-        big_n: usize,
-        m_eq: usize,
-        p: &CscMatrix<f64>,
-        a: &CscMatrix<f64>,
-    ) {
+    fn build(&mut self, nv: usize, big_n: usize, m_eq: usize, p: &Csc, a: &Csc) {
         self.nv = nv;
         self.big_n = big_n;
         self.nz = a.n;
@@ -284,9 +277,9 @@ impl Reduced {
         nv: usize,
         big_n: usize,
         m_eq: usize,
-        p: &CscMatrix<f64>,
+        p: &Csc,
         qv: &[f64],
-        a: &CscMatrix<f64>,
+        a: &Csc,
         b: &[f64],
         z_cur: &[f64],
         dq: &[f64],
@@ -452,9 +445,9 @@ impl Reduced {
     /// `P x + q + Aᵀ z = 0` (see the module docs).
     fn equality_multipliers(
         &mut self,
-        p: &CscMatrix<f64>,
+        p: &Csc,
         qv: &[f64],
-        a: &CscMatrix<f64>,
+        a: &Csc,
         x: &[f64],
         zc: &mut [f64],
         qs: f64,

@@ -120,6 +120,12 @@ impl Settings {
         if !(4..=400).contains(&self.intervals) {
             return bad("intervals", format!("{} not in 4..=400", self.intervals));
         }
+        if self.qp_solver == QpSolver::Clarabel && !cfg!(feature = "clarabel") {
+            return bad(
+                "qp_solver",
+                "Clarabel: tomp-optimal was built without its `clarabel` feature".into(),
+            );
+        }
         if !(self.torque_scale > 0.0 && self.torque_scale <= 1.0) {
             return bad(
                 "torque_scale",

@@ -66,6 +66,7 @@ fn irb1100_payload_monotonicity_and_sampled_limits() {
     }
 }
 
+#[cfg(feature = "clarabel")]
 #[test]
 fn structured_and_clarabel_backends_give_the_same_durations() {
     let mut r = box_queries::irb1100();
@@ -101,4 +102,15 @@ fn structured_and_clarabel_backends_give_the_same_durations() {
             "query {i}: not reproducible"
         );
     }
+}
+
+#[cfg(not(feature = "clarabel"))]
+#[test]
+fn clarabel_backend_is_refused_without_its_feature() {
+    let s = Settings {
+        qp_solver: QpSolver::Clarabel,
+        ..Settings::default()
+    };
+    let err = s.validate(6).unwrap_err().to_string();
+    assert!(err.contains("clarabel"), "{err}");
 }

@@ -64,6 +64,8 @@ pub fn plan_generation(
             "intervals": settings.intervals,
             "jerk_limit": settings.jerk_limit,
             "jerk_limits": settings.jerk_limits,
+            "jerk_penalty": settings.jerk_penalty,
+            "max_iterations": settings.max_iterations,
             "tol_step": settings.tol_step,
             "tol_feasibility": settings.tol_feasibility,
             "friction_window": settings.friction_window,

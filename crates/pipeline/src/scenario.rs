@@ -27,8 +27,15 @@ pub struct GenerateConfig {
     pub seed: u64,
     /// Also generate region 2 -> region 1 queries.
     pub both_directions: bool,
-    /// Transcription intervals of the optimal planner (default: its own).
+    /// Base settings of the optimal planner: `"default"` ([`OptSettings::default`], 32
+    /// intervals) or `"fine"` ([`OptSettings::fine`], 80 intervals and a weaker jerk regulariser:
+    /// within 0.05 % of a 96-interval IPOPT transcription on average against 1.5 %, at about 5x
+    /// the CPU time; BENCHMARKS.md). `intervals`, `jerk_penalty` and `jerk_limit` override it.
+    pub optimal: OptimalPreset,
+    /// Transcription intervals of the optimal planner (default: the preset's).
     pub intervals: Option<usize>,
+    /// Weight of the optimal planner's jerk regulariser (default: the preset's).
+    pub jerk_penalty: Option<f64>,
     /// Jerk limit of every joint, rad/s^3 (default: the optimal planner's).
     pub jerk_limit: Option<f64>,
     /// Position backoff, rad: the ground truth keeps this far inside every joint's range, so that
@@ -47,11 +54,24 @@ impl Default for GenerateConfig {
             count: None,
             seed: 0,
             both_directions: false,
+            optimal: OptimalPreset::Default,
             intervals: None,
+            jerk_penalty: None,
             jerk_limit: None,
             position_margin: 0.025,
         }
     }
+}
+
+/// Base settings of the optimal planner named in `[generate] optimal`.
+#[derive(Clone, Copy, Debug, Default, PartialEq, Eq, Serialize, Deserialize)]
+#[serde(rename_all = "lowercase")]
+pub enum OptimalPreset {
+    /// [`OptSettings::default`].
+    #[default]
+    Default,
+    /// [`OptSettings::fine`].
+    Fine,
 }
 
 /// The pipeline's sections of a scenario file (the `active` crate reads the others).
@@ -216,12 +236,19 @@ impl Loaded {
     /// Optimal-planner settings for this scenario (torque scale from `[generate]` unless given).
     pub fn optimal_settings(&self, torque_scale: f64) -> Result<OptSettings> {
         let g = &self.pipeline.generate;
+        let base = match g.optimal {
+            OptimalPreset::Default => OptSettings::default(),
+            OptimalPreset::Fine => OptSettings::fine(),
+        };
         let mut s = OptSettings {
             torque_scale,
-            ..OptSettings::default()
+            ..base
         };
         if let Some(n) = g.intervals {
             s.intervals = n;
+        }
+        if let Some(w) = g.jerk_penalty {
+            s.jerk_penalty = w;
         }
         if let Some(j) = g.jerk_limit {
             s.jerk_limit = j;

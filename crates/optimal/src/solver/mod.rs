@@ -10,6 +10,8 @@
 // chains would hide the (k, j) indexing that the maths is written in.
 #![allow(clippy::needless_range_loop)]
 
+#[cfg(feature = "clarabel")]
+mod clarabel_qp;
 mod friction;
 mod qp;
 mod sqp;
@@ -18,7 +20,6 @@ mod verify;
 
 use crate::reduced::Reduced;
 use crate::{FrictionModel, OptimalError, RobotDynamics, Settings, Trajectory};
-use clarabel::solver::{DefaultSolver, SupportedConeT};
 use qp::Assembled;
 use serde::{Deserialize, Serialize};
 use std::time::Instant;
@@ -142,8 +143,9 @@ pub struct Workspace {
     p: Assembled,
     qv: Vec<f64>,
     b: Vec<f64>,
-    cones: Vec<SupportedConeT<f64>>,
-    solver: Option<DefaultSolver<f64>>,
+    /// The Clarabel backend, created by its first QP.
+    #[cfg(feature = "clarabel")]
+    clarabel: Option<Box<clarabel_qp::Backend>>,
     reduced: Reduced,
     qp_iters: usize,
     /// Test hook: solve every QP with both backends at tight tolerances and record the largest
@@ -151,7 +153,6 @@ pub struct Workspace {
     /// objective (relative) and time variable `u` (relative).
     #[cfg(test)]
     cross_check: Option<Vec<[f64; 4]>>,
-    qp_tight: bool,
     qp_x: Vec<f64>,
     qp_z: Vec<f64>,
     // scratch of length nv
@@ -227,16 +228,12 @@ impl Workspace {
             p: Assembled::new(nz, nz),
             qv: vec![0.0; nz],
             b: vec![0.0; m],
-            cones: vec![
-                SupportedConeT::ZeroConeT(m_eq),
-                SupportedConeT::NonnegativeConeT(m - m_eq),
-            ],
-            solver: None,
+            #[cfg(feature = "clarabel")]
+            clarabel: None,
             reduced: Reduced::default(),
             qp_iters: 0,
             #[cfg(test)]
             cross_check: None,
-            qp_tight: false,
             qp_x: vec![0.0; nz],
             qp_z: vec![0.0; m],
             s_q: vec![0.0; n],

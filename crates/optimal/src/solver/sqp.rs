@@ -5,9 +5,9 @@
 // chains would hide the (k, j) indexing that the maths is written in.
 #![allow(clippy::needless_range_loop)]
 
+use super::qp::QpOutcome;
 use super::{Check, Solution, Status, Workspace};
 use crate::{OptimalError, RobotDynamics, Settings, Trajectory};
-use clarabel::solver::SolverStatus;
 use std::time::Instant;
 
 /// Filter-style acceptance: a step that lowers the objective is taken while the summed scaled
@@ -177,7 +177,7 @@ impl Workspace {
             let st = self.solve_qp(tight, settings.qp_solver)?;
             let qp_ms = tq.elapsed().as_secs_f64() * 1e3;
             *qp_time += qp_ms * 1e-3;
-            let ok = matches!(st, SolverStatus::Solved | SolverStatus::AlmostSolved)
+            let ok = matches!(st, QpOutcome::Solved | QpOutcome::AlmostSolved)
                 && self.qp_x.iter().all(|v| v.is_finite());
             if !ok {
                 qp_failures += 1;
