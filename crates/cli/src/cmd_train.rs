@@ -19,6 +19,10 @@ pub struct TrainArgs {
     /// Inducing points m (default 8500, capped at the number of solved queries).
     #[arg(long, default_value_t = 8500)]
     pub inducing: usize,
+    /// DMP³ basis functions per joint (default: tomp-dmp3's, 30). More represent sharper
+    /// accelerations (a ground truth on a finer transcription) at the cost of more GP outputs.
+    #[arg(long)]
+    pub basis: Option<usize>,
     /// Random records used to fit the hyperparameters.
     #[arg(long, default_value_t = 2000)]
     pub hyper_subset: usize,
@@ -65,6 +69,9 @@ impl TrainArgs {
             },
             ..TrainSettings::default()
         };
+        if let Some(m) = self.basis {
+            s.dmp.n_basis = m;
+        }
         if let HyperparameterChoice::Optimize {
             subset,
             num_inducing,

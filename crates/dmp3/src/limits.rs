@@ -291,14 +291,18 @@ impl Dmp {
             let e0 = y0 - g;
             let kj = self.kappa(y0, g, prim.duration);
             // Derivative d (0: position, 1: velocity) at node k, and its scale to physical units.
-            let scale = |d: usize| inv_t.powi(d as i32);
+            let scale = |d: usize| match d {
+                0 => 1.0,
+                1 => inv_t,
+                _ => inv_t * inv_t,
+            };
             let node_of = |s: f64| ((s * n as f64).round() as usize).min(n);
             let bounds = || limits.node_bounds.iter().filter(move |b| b.joint == j);
+            // The dot product with independent partial sums (a sequential sum of M terms is
+            // bound by the add latency; this closure is most of a correction's time).
             let value = |w: &[f64], k: usize, d: usize| {
-                let mut acc = e0 * resp.at(k, d, m);
-                for (a, wa) in w.iter().enumerate() {
-                    acc += kj * wa * resp.at(k, d, a);
-                }
+                let row = resp.row(k, d);
+                let acc = e0 * row[m] + kj * dot(w, &row[..m]);
                 acc * scale(d) + if d == 0 { g } else { 0.0 }
             };
             // Worst violation not yet active: (node, derivative, normalised excess, bound,

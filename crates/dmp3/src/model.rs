@@ -221,6 +221,14 @@ pub(crate) struct Response {
 }
 
 impl Response {
+    /// Derivative `d` of all columns at node `node` (the M basis columns, then the free one).
+    #[inline]
+    pub fn row(&self, node: usize, d: usize) -> &[f64] {
+        let c = self.m + 1;
+        let start = (node * 4 + d) * c;
+        &self.data[start..start + c]
+    }
+
     /// Value of column `col`, derivative `d` at node `node`.
     #[inline]
     pub fn at(&self, node: usize, d: usize, col: usize) -> f64 {

@@ -1,0 +1,107 @@
+//! Plan latency distribution of a trained model on a fixed list of queries: every query planned
+//! `REPS` times on one thread with a pooled scratch and output, thread CPU time and wall time per
+//! call, median / p99 / max over all calls, plus what the plans did (corrections, sources).
+//! Criterion's benches report means of a cycle of queries; a controller cares about the tail.
+//!
+//! ```text
+//! cargo run --release -p tomp-benches --example latency -- MODEL EVAL_JSON [COUNT] [REPS]
+//! ```
+//!
+//! `EVAL_JSON` is `tomp eval --json`'s output (its `queries[].x` are the test queries: start,
+//! goal, payload mass); `COUNT` (default all) takes the first ones, `REPS` (default 3) repeats
+//! the whole list. Prints one JSON object.
+
+use std::time::Instant;
+use tomp_planner::clock::thread_cpu_time;
+use tomp_planner::{PlanInput, Planner, Source};
+
+fn quantile(sorted: &[f64], q: f64) -> f64 {
+    sorted[((sorted.len() - 1) as f64 * q).round() as usize]
+}
+
+fn main() -> Result<(), Box<dyn std::error::Error>> {
+    let args: Vec<String> = std::env::args().skip(1).collect();
+    let [model, queries, rest @ ..] = &args[..] else {
+        return Err("usage: latency MODEL EVAL_JSON [COUNT] [REPS]".into());
+    };
+    let count: Option<usize> = rest.first().map(|s| s.parse()).transpose()?;
+    let reps: usize = rest.get(1).map(|s| s.parse()).transpose()?.unwrap_or(3);
+    let planner = Planner::load(model)?;
+    let d = planner.robot().nv;
+    let doc: serde_json::Value = serde_json::from_str(&std::fs::read_to_string(queries)?)?;
+    let list = doc["queries"]
+        .as_array()
+        .ok_or_else(|| format!("{queries}: no `queries` array"))?;
+    let mut inputs = Vec::new();
+    for (i, q) in list.iter().take(count.unwrap_or(usize::MAX)).enumerate() {
+        let x: Vec<f64> = q["x"]
+            .as_array()
+            .ok_or_else(|| format!("{queries}: queries[{i}] has no `x`"))?
+            .iter()
+            .map(|v| v.as_f64().ok_or("non-numeric x"))
+            .collect::<Result<_, _>>()?;
+        if x.len() != 2 * d + 1 {
+            return Err(format!(
+                "{queries}: queries[{i}].x has {} values, not {}",
+                x.len(),
+                2 * d + 1
+            )
+            .into());
+        }
+        inputs.push(PlanInput::new(
+            x[..d].to_vec(),
+            x[d..2 * d].to_vec(),
+            x[2 * d],
+        ));
+    }
+    let mut scratch = planner.scratch();
+    let mut out = planner.output();
+    let (mut cpu, mut wall) = (Vec::new(), Vec::new());
+    let (mut speed, mut limit, mut torque, mut scaled, mut optimal, mut errors) =
+        (0, 0, 0, 0, 0, 0);
+    for rep in 0..reps {
+        for input in &inputs {
+            let (c0, w0) = (thread_cpu_time(), Instant::now());
+            let r = planner.plan_into(input, &mut scratch, &mut out);
+            wall.push(w0.elapsed().as_secs_f64() * 1e6);
+            cpu.push((thread_cpu_time() - c0) * 1e6);
+            if rep > 0 {
+                continue;
+            }
+            match r {
+                Err(_) => errors += 1,
+                Ok(()) => {
+                    speed += usize::from(out.speed_correction > 0.0);
+                    limit += usize::from(out.limit_correction > 0.0);
+                    torque += usize::from(out.torque_correction > 0.0);
+                    scaled += usize::from(out.time_scaling > 1.0);
+                    optimal += usize::from(out.source == Source::Optimal);
+                }
+            }
+        }
+    }
+    cpu.sort_by(f64::total_cmp);
+    wall.sort_by(f64::total_cmp);
+    let stats = |v: &[f64]| {
+        serde_json::json!({
+            "median": quantile(v, 0.5),
+            "p99": quantile(v, 0.99),
+            "max": v[v.len() - 1],
+        })
+    };
+    let report = serde_json::json!({
+        "model": model,
+        "queries": inputs.len(),
+        "reps": reps,
+        "cpu_us": stats(&cpu),
+        "wall_us": stats(&wall),
+        "speed_correction": speed,
+        "limit_correction": limit,
+        "torque_correction": torque,
+        "time_scaled": scaled,
+        "optimal_fallback": optimal,
+        "errors": errors,
+    });
+    println!("{}", serde_json::to_string_pretty(&report)?);
+    Ok(())
+}
