@@ -13,9 +13,13 @@ T=${TOMP:-target/release/tomp}
 # queries at the nominal limits for the no-intervention row.
 $T generate --scenario $S --out "$OUT/ds"
 $T generate --scenario $S --torque-scale 1.0 --out "$OUT/nominal-ds"
-# Models: m = 8,500 inducing points.
-[ -f "$OUT/fixed.tomp" ] || $T train --dataset "$OUT/ds" --out "$OUT/fixed.tomp"
-[ -f "$OUT/nominal.tomp" ] || $T train --dataset "$OUT/nominal-ds" --out "$OUT/nominal.tomp"
+# Models: m = 8,500 inducing points, M = 40 DMP basis functions per joint: the ground truth is on
+# the fine transcription ([generate] optimal = "fine"), whose sharper acceleration profiles the
+# default 30 encode with 10 % (median) acceleration error against 7 % with 40; measured on 86 of the
+# test queries against IPOPT, the shipped plans are 1.16 % slower with 30 and 0.91 % with 40
+# (EXPERIMENTS.md, session 5).
+[ -f "$OUT/fixed.tomp" ] || $T train --dataset "$OUT/ds" --basis 40 --out "$OUT/fixed.tomp"
+[ -f "$OUT/nominal.tomp" ] || $T train --dataset "$OUT/nominal-ds" --basis 40 --out "$OUT/nominal.tomp"
 # Fig. 2: MI, entropy and random subsets of the full enumeration against it (2,025 test queries;
 # the optimal reference is solved once and cached in ref.json).
 $T sweep --scenario $S --dataset "$OUT/ds" --reference "$OUT/ref.json" --test-queries 2025 \
@@ -26,3 +30,9 @@ $T eval --scenario $S --model "$OUT/fixed.tomp" --nominal-model "$OUT/nominal.to
   --sweep "$OUT/sweep.json" --json "$OUT/fixed.json"
 $T plots --eval "$OUT/fixed.json" --out "$OUT/plots"
 python3 tools/experiments_tables.py "$OUT/fixed.json"
+# The shipped plans against the independent IPOPT transcription (96 intervals, exact 1 kHz check) on
+# the first 100 test queries (about 40 s of CPU per query; cached and resumable), written into
+# fixed.json as `independent_reference` (needs casadi: python3 -m venv /tmp/venv && /tmp/venv/bin/pip
+# install casadi numpy).
+${PYTHON:-python3} tools/independent_reference.py fixtures/robots/irb1100_4_058.urdf "$OUT/fixed.json" \
+  --count 100 --jobs 2 --cache "$OUT/ipopt96.json"

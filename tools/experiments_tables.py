@@ -35,6 +35,12 @@ def main(path):
     if sub:
         pct = lambda p: sub[min(len(sub) - 1, int(p * (len(sub) - 1) + 0.5))]
         print(f"Shipped-plan sub-optimality percentiles: median {pct(0.5):.2f} %, p90 {pct(0.9):.2f} %, p99 {pct(0.99):.2f} %.")
+    ir = e.get("independent_reference")
+    if ir:
+        s, g = ir["subopt_pct"], ir["ground_truth_subopt_pct"]
+        print(f"Against the independent IPOPT transcription ({ir['intervals']} intervals, first {ir['queries']} test queries, "
+              f"{ir['failed_references']} failed references): shipped plans {s['mean']:.2f} % mean ({s['max']:.2f} % max, "
+              f"{s['within_1_pct']:.0f} % within 1 %); the ground truth {g['mean']:.2f} % ({g['max']:.2f} % max).")
     r = e.get("ruckig")
     if r:
         t = r["tuning"]
