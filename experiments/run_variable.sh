@@ -8,7 +8,8 @@ mkdir -p "$OUT"
 cargo build --release -p tomp-cli
 T=${TOMP:-target/release/tomp}
 $T generate --scenario $S --out "$OUT/ds"
-[ -f "$OUT/variable.tomp" ] || $T train --dataset "$OUT/ds" --out "$OUT/variable.tomp"
+# M = 40 DMP basis functions for the fine ground truth, as in run_fixed.sh.
+[ -f "$OUT/variable.tomp" ] || $T train --dataset "$OUT/ds" --basis 40 --out "$OUT/variable.tomp"
 $T eval --scenario $S --model "$OUT/variable.tomp" --test-queries 2025 --reference "$OUT/ref.json" \
   --ruckig --json "$OUT/variable.json"
 $T plots --eval "$OUT/variable.json" --out "$OUT/plots"
