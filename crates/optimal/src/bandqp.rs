@@ -322,17 +322,18 @@ impl BandQp {
             let j0 = i.saturating_sub(bw);
             let bi = i * w + bw - i;
             let (head, tail) = lb.split_at_mut(i * w);
-            // Row i of L: tail[bw - i + k] for k in j0..=i.
-            let off = bw - i;
+            // Row i of L: tail[col(k)] for k in j0..=i (col(k) = bw + k - i, never negative
+            // there since k >= j0 >= i - bw; written in this order so no step underflows).
+            let col = |k: usize| bw + k - i;
             let row_i = &mut tail[..w];
             for j in j0..i {
                 let bj = j * w + bw - j;
                 let k0 = j0.max(j.saturating_sub(bw));
-                let acc = row_i[off + j] - dot(&row_i[off + k0..off + j], &head[bj + k0..bj + j]);
-                row_i[off + j] = acc * dinv[j];
+                let acc = row_i[col(j)] - dot(&row_i[col(k0)..col(j)], &head[bj + k0..bj + j]);
+                row_i[col(j)] = acc * dinv[j];
             }
-            let li = &row_i[off + j0..off + i];
-            let mut d = row_i[off + i] - dot(li, li);
+            let li = &row_i[col(j0)..bw];
+            let mut d = row_i[bw] - dot(li, li);
             let orig = self.mb[bi + i];
             if !d.is_finite() || !orig.is_finite() {
                 return false;
@@ -342,7 +343,7 @@ impl BandQp {
                 d = 1e64;
             }
             let l = d.sqrt();
-            row_i[off + i] = l;
+            row_i[bw] = l;
             dinv[i] = 1.0 / l;
         }
         // Border: w = B⁻¹ p, Schur complement of u.
