@@ -63,6 +63,31 @@ impl Default for GenerateConfig {
     }
 }
 
+impl GenerateConfig {
+    /// The optimal planner's settings this section asks for (preset, then the overrides), at
+    /// `torque_scale`; not validated (see [`Loaded::optimal_settings`]).
+    pub fn optimal_settings(&self, torque_scale: f64) -> OptSettings {
+        let base = match self.optimal {
+            OptimalPreset::Default => OptSettings::default(),
+            OptimalPreset::Fine => OptSettings::fine(),
+        };
+        let mut s = OptSettings {
+            torque_scale,
+            ..base
+        };
+        if let Some(n) = self.intervals {
+            s.intervals = n;
+        }
+        if let Some(w) = self.jerk_penalty {
+            s.jerk_penalty = w;
+        }
+        if let Some(j) = self.jerk_limit {
+            s.jerk_limit = j;
+        }
+        s
+    }
+}
+
 /// Base settings of the optimal planner named in `[generate] optimal`.
 #[derive(Clone, Copy, Debug, Default, PartialEq, Eq, Serialize, Deserialize)]
 #[serde(rename_all = "lowercase")]
@@ -235,24 +260,7 @@ impl Loaded {
 
     /// Optimal-planner settings for this scenario (torque scale from `[generate]` unless given).
     pub fn optimal_settings(&self, torque_scale: f64) -> Result<OptSettings> {
-        let g = &self.pipeline.generate;
-        let base = match g.optimal {
-            OptimalPreset::Default => OptSettings::default(),
-            OptimalPreset::Fine => OptSettings::fine(),
-        };
-        let mut s = OptSettings {
-            torque_scale,
-            ..base
-        };
-        if let Some(n) = g.intervals {
-            s.intervals = n;
-        }
-        if let Some(w) = g.jerk_penalty {
-            s.jerk_penalty = w;
-        }
-        if let Some(j) = g.jerk_limit {
-            s.jerk_limit = j;
-        }
+        let s = self.pipeline.generate.optimal_settings(torque_scale);
         s.validate(self.model.nv)
             .context("optimal planner settings")?;
         Ok(s)
@@ -354,7 +362,34 @@ pub fn solve_record(
 
 #[cfg(test)]
 mod tests {
-    use super::backed_off_limits;
+    use super::{OptSettings, PipelineFile, backed_off_limits};
+
+    #[test]
+    fn the_generate_section_picks_a_preset_and_overrides_it() {
+        let parse = |t: &str| toml::from_str::<PipelineFile>(t);
+        let default = parse("[generate]\n")
+            .unwrap()
+            .generate
+            .optimal_settings(0.97);
+        assert_eq!(default.intervals, OptSettings::default().intervals);
+        assert_eq!(default.torque_scale, 0.97);
+        let fine = parse("[generate]\noptimal = \"fine\"\n").unwrap();
+        let s = fine.generate.optimal_settings(1.0);
+        let f = OptSettings::fine();
+        assert_eq!((s.intervals, s.jerk_penalty), (f.intervals, f.jerk_penalty));
+        assert_ne!(s.intervals, default.intervals);
+        let over = parse("[generate]\noptimal = \"fine\"\nintervals = 64\njerk_penalty = 1e-6\n")
+            .unwrap()
+            .generate
+            .optimal_settings(1.0);
+        assert_eq!((over.intervals, over.jerk_penalty), (64, 1e-6));
+        assert_eq!(over.max_iterations, f.max_iterations);
+        // An unknown preset is an error that names it.
+        let err = parse("[generate]\noptimal = \"coarse\"\n")
+            .unwrap_err()
+            .to_string();
+        assert!(err.contains("coarse"), "{err}");
+    }
 
     #[test]
     fn position_backoff_never_excludes_the_query_itself() {
