@@ -15,8 +15,8 @@ $T generate --scenario $S --out "$OUT/ds"
 $T generate --scenario $S --torque-scale 1.0 --out "$OUT/nominal-ds"
 # Models: m = 8,500 inducing points, M = 40 DMP basis functions per joint: the ground truth is on
 # the fine transcription ([generate] optimal = "fine"), whose sharper acceleration profiles the
-# default 30 encode with 10 % (median) acceleration error against 7 % with 40; measured on 86 of the
-# test queries against IPOPT, the shipped plans are 1.16 % slower with 30 and 0.91 % with 40
+# default 30 encode with 10 % (median) acceleration error against 7 % with 40; measured on 100 of the
+# test queries against IPOPT, the shipped plans are 1.13 % slower with 30 and 0.90 % with 40
 # (EXPERIMENTS.md, session 5).
 [ -f "$OUT/fixed.tomp" ] || $T train --dataset "$OUT/ds" --basis 40 --out "$OUT/fixed.tomp"
 [ -f "$OUT/nominal.tomp" ] || $T train --dataset "$OUT/nominal-ds" --basis 40 --out "$OUT/nominal.tomp"
