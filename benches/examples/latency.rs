@@ -4,12 +4,13 @@
 //! Criterion's benches report means of a cycle of queries; a controller cares about the tail.
 //!
 //! ```text
-//! cargo run --release -p tomp-benches --example latency -- MODEL EVAL_JSON [COUNT] [REPS]
+//! cargo run --release -p tomp-benches --example latency -- MODEL EVAL_JSON [COUNT] [REPS] [K]
 //! ```
 //!
 //! `EVAL_JSON` is `tomp eval --json`'s output (its `queries[].x` are the test queries: start,
 //! goal, payload mass); `COUNT` (default all) takes the first ones, `REPS` (default 3) repeats
-//! the whole list. Prints one JSON object.
+//! the whole list, `K` keeps only the model's first `K` principal-component scores
+//! ([`tomp_planner::TrainedModel::keep_components`]). Prints one JSON object.
 
 use std::time::Instant;
 use tomp_planner::clock::thread_cpu_time;
@@ -22,11 +23,17 @@ fn quantile(sorted: &[f64], q: f64) -> f64 {
 fn main() -> Result<(), Box<dyn std::error::Error>> {
     let args: Vec<String> = std::env::args().skip(1).collect();
     let [model, queries, rest @ ..] = &args[..] else {
-        return Err("usage: latency MODEL EVAL_JSON [COUNT] [REPS]".into());
+        return Err("usage: latency MODEL EVAL_JSON [COUNT] [REPS] [K]".into());
     };
     let count: Option<usize> = rest.first().map(|s| s.parse()).transpose()?;
     let reps: usize = rest.get(1).map(|s| s.parse()).transpose()?.unwrap_or(3);
-    let planner = Planner::load(model)?;
+    let components: Option<usize> = rest.get(2).map(|s| s.parse()).transpose()?;
+    let (_, mut trained) = tomp_planner::TrainedModel::load(model)?;
+    if let Some(k) = components {
+        let rms = trained.keep_components(k)?;
+        eprintln!("kept {k} components (added RMS reconstruction error {rms:.2e} weight std)");
+    }
+    let planner = Planner::from_trained(trained)?;
     let d = planner.robot().nv;
     let doc: serde_json::Value = serde_json::from_str(&std::fs::read_to_string(queries)?)?;
     let list = doc["queries"]

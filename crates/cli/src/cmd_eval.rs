@@ -55,6 +55,10 @@ pub struct EvalArgs {
     /// deviation of the default from f64 is printed.
     #[arg(long)]
     pub f64_weights: bool,
+    /// Keep only the model's first K principal-component scores (fewer GP outputs: a smaller
+    /// weight stream per plan); what it costs shows in the rows.
+    #[arg(long, value_name = "K")]
+    pub components: Option<usize>,
     /// No progress bar.
     #[arg(long)]
     pub quiet: bool,
@@ -184,6 +188,12 @@ pub fn run(a: &EvalArgs) -> Result<()> {
     let l = scenario::load(&a.scenario)?;
     let load = |p: &Path| Planner::load(p).with_context(|| format!("loading {}", p.display()));
     let mut planner = load(&a.model)?;
+    if let Some(k) = a.components {
+        let mut m = planner.model().clone();
+        let rms = m.keep_components(k)?;
+        eprintln!("kept {k} principal components: their truncation adds {rms:.2e} weight std RMS");
+        planner = Planner::from_trained(m)?.with_settings(planner.settings().clone())?;
+    }
     if a.f64_weights {
         let exact =
             Planner::from_trained(planner.model().clone())?.with_settings(PlanSettings {

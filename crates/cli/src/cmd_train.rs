@@ -44,6 +44,11 @@ pub struct TrainArgs {
     /// are compressed to their principal components before the GP fit; 0 keeps them all.
     #[arg(long, default_value_t = 3e-3)]
     pub compression_tolerance: f64,
+    /// At most this many principal components (each is one GP output: the weight stream of a
+    /// plan, about a third of its time, is proportional to their number). On the 4.1 fine ground
+    /// truth with M = 40, 100 of the 175 the tolerance keeps plan as well (EXPERIMENTS.md).
+    #[arg(long, value_name = "K")]
+    pub components: Option<usize>,
     /// Fit the GP on all DMP weights (no principal-component compression).
     #[arg(long)]
     pub no_compression: bool,
@@ -64,7 +69,7 @@ impl TrainArgs {
             } else {
                 OutputCompression::Pca {
                     tolerance: self.compression_tolerance,
-                    max_components: None,
+                    max_components: self.components,
                 }
             },
             ..TrainSettings::default()

@@ -136,6 +136,37 @@ pub struct TrainedModel {
 }
 
 impl TrainedModel {
+    /// Keeps the first `k` principal-component scores of the weight compression and drops the
+    /// rest (their scores are then predicted as their training mean, 0). Exact: the GP's
+    /// outputs share the kernel and the inducing points, so the result is the model trained
+    /// with `k` components and the same hyperparameters. Returns the RMS reconstruction error
+    /// the dropped components add, in weight standard deviations (`sqrt(sum of their
+    /// eigenvalues / p)`, the measure of the training's PCA tolerance). The weight product of
+    /// a prediction, about a third of a plan's time, shrinks in proportion to `k + 1`.
+    pub fn keep_components(&mut self, k: usize) -> Result<f64, PlanError> {
+        let Some(b) = self.output_basis.as_mut() else {
+            return Err(PlanError::Setting {
+                name: "components",
+                reason: "this model has no weight compression (trained without PCA)".into(),
+            });
+        };
+        if k == 0 || k > b.components {
+            return Err(PlanError::Setting {
+                name: "components",
+                reason: format!("must be in 1..={} (the model's), got {k}", b.components),
+            });
+        }
+        let keep: Vec<usize> = (0..k).chain([b.components]).collect();
+        self.gp
+            .select_outputs(&keep)
+            .map_err(|e| PlanError::Training(e.to_string()))?;
+        let dropped: f64 = b.variances[k..].iter().sum();
+        b.rows.truncate(k * b.outputs);
+        b.variances.truncate(k);
+        b.components = k;
+        Ok((dropped / b.outputs as f64).sqrt())
+    }
+
     /// Number of weight outputs dof M (the primitive's weights).
     pub fn n_weights(&self) -> usize {
         self.dof * self.dmp.n_basis

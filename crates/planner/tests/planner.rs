@@ -411,3 +411,59 @@ fn one_model_many_threads_gives_identical_results() {
     fn is_sync<T: Sync + Send>() {}
     is_sync::<Planner>();
 }
+
+#[test]
+fn fewer_components_drop_exactly_their_share_of_the_weights() {
+    // Keeping k of the model's principal components: the predicted weights lose exactly the
+    // dropped components' scores times their rows, the duration is unchanged, plans still pass
+    // the checks, and the added RMS error is the dropped eigenvalues' (sqrt(sum / p)).
+    let full = standin().clone();
+    let b = full
+        .output_basis
+        .as_ref()
+        .expect("the stand-in model is compressed");
+    let (p, kc) = (b.outputs, b.components);
+    assert!(kc >= 4, "{kc} components");
+    let k = kc / 2;
+    let mut cut = full.clone();
+    let rms = cut.keep_components(k).unwrap();
+    let expected = (b.variances[k..].iter().sum::<f64>() / p as f64).sqrt();
+    assert!(
+        (rms - expected).abs() <= 1e-12 * expected.max(1.0),
+        "{rms} vs {expected}"
+    );
+    let nw = full.n_weights();
+    let (mut sf, mut sc) = (full.gp.scratch(), cut.gp.scratch());
+    let (mut gf, mut gc) = (vec![0.0; kc + 1], vec![0.0; k + 1]);
+    let (mut wf, mut wc) = (vec![0.0; nw + 1], vec![0.0; nw + 1]);
+    for q in &queries(10, 5) {
+        let x: Vec<f64> = q
+            .q_start
+            .iter()
+            .chain(&q.q_goal)
+            .copied()
+            .chain([q.payload])
+            .collect();
+        full.predict_mean_into(&x, &mut sf, &mut gf, &mut wf)
+            .unwrap();
+        cut.predict_mean_into(&x, &mut sc, &mut gc, &mut wc)
+            .unwrap();
+        assert_eq!(wf[nw], wc[nw], "the duration output changed");
+        for j in 0..nw {
+            let dropped: f64 = (k..kc).map(|c| gf[c] * b.rows[c * p + j]).sum();
+            let d = wf[j] - wc[j] - dropped;
+            assert!(d.abs() <= 1e-9 * (1.0 + wf[j].abs()), "weight {j}: {d:e}");
+        }
+    }
+    let planner = Planner::from_trained(cut.clone()).unwrap();
+    for q in &queries(20, 6) {
+        check_trajectory(q, &planner.plan(q).unwrap(), 1.05);
+    }
+    for bad in [0, kc + 1] {
+        let e = full.clone().keep_components(bad).unwrap_err().to_string();
+        assert!(
+            e.contains("components") && e.contains(&kc.to_string()),
+            "{e}"
+        );
+    }
+}

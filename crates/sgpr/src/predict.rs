@@ -259,6 +259,36 @@ impl Core {
         }
     }
 
+    /// Keeps only the outputs `keep` (in that order); see [`crate::SparseGp::select_outputs`].
+    pub fn select_outputs(&mut self, keep: &[usize]) -> Result<()> {
+        let p = self.p;
+        if keep.is_empty() {
+            return Err(SgprError::Setting {
+                name: "keep",
+                reason: "at least one output must be kept".into(),
+            });
+        }
+        if let Some(&bad) = keep.iter().find(|&&j| j >= p) {
+            return Err(SgprError::Setting {
+                name: "keep",
+                reason: format!("output {bad} does not exist (the model has {p})"),
+            });
+        }
+        let q = keep.len();
+        let mut alpha = Vec::with_capacity(self.m * q);
+        for row in self.alpha.chunks_exact(p) {
+            alpha.extend(keep.iter().map(|&j| row[j]));
+        }
+        self.alpha = alpha;
+        let pick = |v: &[f64]| keep.iter().map(|&j| v[j]).collect::<Vec<_>>();
+        self.y_scaler.mean = pick(&self.y_scaler.mean);
+        self.y_scaler.scale = pick(&self.y_scaler.scale);
+        self.p = q;
+        let single = self.alpha32.is_some();
+        self.set_single_precision(single);
+        Ok(())
+    }
+
     /// Store a single-precision copy of the weights and use it for the mean (or drop it).
     pub fn set_single_precision(&mut self, on: bool) {
         self.alpha32 = on.then(|| self.alpha.iter().map(|&v| v as f32).collect());

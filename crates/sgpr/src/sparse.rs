@@ -222,6 +222,17 @@ impl SparseGp {
         self.core.alpha32.is_some()
     }
 
+    /// Keeps only the outputs `keep` (indices into the current outputs, in the order given) and
+    /// drops the others' weights. Every output shares the kernel, the inducing points and the
+    /// variance factors, and the weights of output `j` are `K^-1`-type solves against column `j`
+    /// of the targets alone, so this is exactly the model a fit on those columns would give with
+    /// the same hyperparameters (which are shared and were optimised on all columns). Used to
+    /// drop trailing principal-component scores whose variance is far below the prediction
+    /// error: the weight stream, most of a prediction's time, shrinks in proportion.
+    pub fn select_outputs(&mut self, keep: &[usize]) -> Result<()> {
+        self.core.select_outputs(keep)
+    }
+
     /// Whether variance factors are stored.
     pub fn has_variance(&self) -> bool {
         self.core.variance.is_some()

@@ -109,3 +109,47 @@ fn split_mean_equals_the_one_thread_mean() {
     gp.predict_mean_into(&qs[..d], &mut s, &mut one).unwrap();
     assert_eq!(one, two);
 }
+
+#[test]
+fn selected_outputs_are_the_fit_on_those_columns_alone() {
+    // Shared kernel and inducing points: dropping outputs must give what a fit on the kept
+    // columns gives with the same hyperparameters (a cross-check of the claim in the docs).
+    let (n, d, p, m) = (300, 4, 3, 60);
+    let (mut gp, x) = model(n, d, p, m);
+    let y = smooth_outputs(&x, d, p, 0.01, 4);
+    let keep = [2usize, 0];
+    let y2: Vec<f64> = y
+        .chunks_exact(p)
+        .flat_map(|r| keep.iter().map(|&j| r[j]))
+        .collect();
+    let alone = SparseGp::fit(
+        &Samples::new(&x, d, &y2, keep.len()).unwrap(),
+        gp.hyperparameters(),
+        &SparseSettings {
+            num_inducing: m,
+            keep_variance: true,
+            ..Default::default()
+        },
+    )
+    .unwrap();
+    let full = gp.clone();
+    gp.select_outputs(&keep).unwrap();
+    assert_eq!(gp.n_outputs(), 2);
+    let (mut s, mut s_alone, mut s_full) = (gp.scratch(), alone.scratch(), full.scratch());
+    let (mut a, mut b, mut c) = (vec![0.0; 2], vec![0.0; 2], vec![0.0; p]);
+    let mut worst: f64 = 0.0;
+    for q in uniform(20, d, -1.2, 1.2, 11).chunks_exact(d) {
+        gp.predict_mean_into(q, &mut s, &mut a).unwrap();
+        alone.predict_mean_into(q, &mut s_alone, &mut b).unwrap();
+        full.predict_mean_into(q, &mut s_full, &mut c).unwrap();
+        for (i, &j) in keep.iter().enumerate() {
+            assert_eq!(a[i], c[j], "selected output {j} changed");
+            worst = worst.max((a[i] - b[i]).abs() / (1.0 + b[i].abs()));
+        }
+    }
+    assert!(worst < 1e-8, "selected vs fitted alone: {worst:e}");
+    // Indices that do not exist, or nothing kept, are errors that say so.
+    let e = gp.clone().select_outputs(&[5]).unwrap_err().to_string();
+    assert!(e.contains("output 5") && e.contains("has 2"), "{e}");
+    assert!(gp.clone().select_outputs(&[]).is_err());
+}
