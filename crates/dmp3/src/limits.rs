@@ -71,6 +71,8 @@ pub struct LimitScratch {
     dw: Vec<f64>,
     z: Vec<f64>,
     tmp: Vec<f64>,
+    /// Position and velocity at every grid node (see `grid_values`).
+    grid: Vec<f64>,
 }
 
 impl LimitScratch {
@@ -88,6 +90,7 @@ impl LimitScratch {
             dw: Vec::with_capacity(n_basis),
             z: Vec::with_capacity(r),
             tmp: Vec::with_capacity(r),
+            grid: Vec::new(),
         }
     }
 }
@@ -272,6 +275,7 @@ impl Dmp {
             dw,
             z,
             tmp,
+            grid,
         } = scratch;
         for j in 0..nj {
             let (lo, hi) = (
@@ -307,7 +311,7 @@ impl Dmp {
             };
             // Worst violation not yet active: (node, derivative, normalised excess, bound,
             // excess in physical units).
-            let worst = |w: &[f64], skip: &[(usize, usize)]| {
+            let worst = |w: &[f64], grid: &[f64], skip: &[(usize, usize)]| {
                 let mut best: Option<(usize, usize, f64, f64, f64)> = None;
                 let mut consider = |k: usize, d: usize, ex: f64, norm: f64, target: f64| {
                     let taken = |&(ka, da): &(usize, usize)| da == d && ka.abs_diff(k) < sep;
@@ -317,7 +321,7 @@ impl Dmp {
                 };
                 for k in 0..=n {
                     if with_position {
-                        let y = value(w, k, 0);
+                        let y = grid[2 * k] + g;
                         let range = (hi - lo).max(1e-9);
                         if y > hi {
                             consider(k, 0, y - hi, range, hi);
@@ -326,7 +330,7 @@ impl Dmp {
                         }
                     }
                     if let (Some(vb), Some(vd), Some(vm)) = (vbound, vdetect, vmax) {
-                        let v = value(w, k, 1);
+                        let v = grid[2 * k + 1] * inv_t;
                         if v > vd {
                             consider(k, 1, v - vb, vm, vb);
                         } else if v < -vd {
@@ -345,16 +349,16 @@ impl Dmp {
                 }
                 best
             };
-            let excess = |w: &[f64]| {
+            let excess = |w: &[f64], grid: &[f64]| {
                 // Largest position excursion (rad) and relative speed excess over the bound.
                 let (mut p, mut v) = (0.0f64, 0.0f64);
                 for k in 0..=n {
                     if with_position {
-                        let y = value(w, k, 0);
+                        let y = grid[2 * k] + g;
                         p = p.max(y - hi).max(lo - y);
                     }
                     if let (Some(vd), Some(vm)) = (vdetect, vmax) {
-                        v = v.max((value(w, k, 1).abs() - vd) / vm);
+                        v = v.max(((grid[2 * k + 1] * inv_t).abs() - vd) / vm);
                     }
                 }
                 let mut e = 0.0f64;
@@ -364,10 +368,19 @@ impl Dmp {
                 }
                 (p.max(0.0), v.max(0.0), e)
             };
-            if worst(prim.weights.joint(j), &[]).is_none() {
+            let vel = vmax.is_some();
+            grid_values(
+                &resp,
+                prim.weights.joint(j),
+                e0,
+                kj,
+                with_position || vel,
+                grid,
+            );
+            if worst(prim.weights.joint(j), grid, &[]).is_none() {
                 continue;
             }
-            let (p0, v0, e0_nodes) = excess(prim.weights.joint(j));
+            let (p0, v0, e0_nodes) = excess(prim.weights.joint(j), grid);
             out.joints += 1;
             out.max_excursion = out.max_excursion.max(p0);
             out.max_velocity_excess = out.max_velocity_excess.max(v0);
@@ -393,7 +406,7 @@ impl Dmp {
                 rhs.push(0.0);
             }
             while active.len() < limits.max_nodes && rhs.len() == 3 + active.len() {
-                let Some((k, d, _, target, _)) = worst(prim.weights.joint(j), active) else {
+                let Some((k, d, _, target, _)) = worst(prim.weights.joint(j), grid, active) else {
                     break;
                 };
                 let c = kj * scale(d);
@@ -422,12 +435,13 @@ impl Dmp {
                 for a in 0..m {
                     wj[a] = w0[a] + dw[a];
                 }
+                grid_values(&resp, prim.weights.joint(j), e0, kj, true, grid);
             }
             let w = prim.weights.joint(j);
             for (a, b) in w.iter().zip(w0.iter()) {
                 out.max_weight_change = out.max_weight_change.max((a - b).abs());
             }
-            let (p1, v1, e1) = excess(w);
+            let (p1, v1, e1) = excess(w, grid);
             out.node_residual = out.node_residual.max(e1);
             out.residual = out.residual.max(p1);
             out.velocity_residual = out.velocity_residual.max(v1);
@@ -550,5 +564,129 @@ fn back_subst_t(g: &[f64], m: usize, x: &mut [f64]) {
             v -= g[k * m + r] * x[k];
         }
         x[r] = v / g[r * m + r];
+    }
+}
+
+/// `grid[2 k + d] = e0 r_free^{(d)}(s_k) + kj sum_a w_a r_a^{(d)}(s_k)` for d = 0, 1 at every grid
+/// node k (the position before adding the goal, the velocity before dividing by T); all zeros
+/// when `needed` is false. Four rows at a time with independent sums (one row's sum is bound
+/// by the add latency), with AVX2 and FMA when the CPU has them: the scan of every node is
+/// most of a correction's time, once per pinned node.
+fn grid_values(
+    resp: &crate::model::Response,
+    w: &[f64],
+    e0: f64,
+    kj: f64,
+    needed: bool,
+    grid: &mut Vec<f64>,
+) {
+    let n = resp.n;
+    grid.clear();
+    grid.resize(2 * (n + 1), 0.0);
+    if !needed {
+        return;
+    }
+    #[cfg(target_arch = "x86_64")]
+    if std::arch::is_x86_feature_detected!("avx2") && std::arch::is_x86_feature_detected!("fma") {
+        // SAFETY: the CPU has the features the function is compiled for (checked above).
+        unsafe { grid_values_fma(resp, w, e0, kj, grid) };
+        return;
+    }
+    grid_values_body::<false>(resp, w, e0, kj, grid);
+}
+
+#[cfg(target_arch = "x86_64")]
+#[target_feature(enable = "avx2,fma")]
+unsafe fn grid_values_fma(
+    resp: &crate::model::Response,
+    w: &[f64],
+    e0: f64,
+    kj: f64,
+    grid: &mut [f64],
+) {
+    grid_values_body::<true>(resp, w, e0, kj, grid);
+}
+
+#[inline(always)]
+fn grid_values_body<const FMA: bool>(
+    resp: &crate::model::Response,
+    w: &[f64],
+    e0: f64,
+    kj: f64,
+    grid: &mut [f64],
+) {
+    let (m, n) = (resp.m, resp.n);
+    let w = &w[..m];
+    let c = m + 1;
+    let madd = |a: f64, b: f64, acc: f64| if FMA { a.mul_add(b, acc) } else { acc + a * b };
+    // Rows (k, 0), (k, 1) are adjacent in `resp.data`: the two derivatives of two nodes per block.
+    let mut k = 0;
+    while k <= n {
+        let kk = if k < n { [k, k + 1] } else { [k, k] };
+        let rows = [
+            &resp.data[(kk[0] * 4) * c..(kk[0] * 4) * c + c],
+            &resp.data[(kk[0] * 4 + 1) * c..(kk[0] * 4 + 1) * c + c],
+            &resp.data[(kk[1] * 4) * c..(kk[1] * 4) * c + c],
+            &resp.data[(kk[1] * 4 + 1) * c..(kk[1] * 4 + 1) * c + c],
+        ];
+        let mut acc = [[0.0f64; 4]; 4];
+        let chunks = m / 4;
+        for ch in 0..chunks {
+            let i = 4 * ch;
+            let wv = &w[i..i + 4];
+            for q in 0..4 {
+                let r = &rows[q][i..i + 4];
+                for l in 0..4 {
+                    acc[q][l] = madd(r[l], wv[l], acc[q][l]);
+                }
+            }
+        }
+        let mut out = [0.0f64; 4];
+        for q in 0..4 {
+            let mut sum = (acc[q][0] + acc[q][1]) + (acc[q][2] + acc[q][3]);
+            for i in 4 * chunks..m {
+                sum = madd(rows[q][i], w[i], sum);
+            }
+            out[q] = e0 * rows[q][m] + kj * sum;
+        }
+        grid[2 * kk[0]] = out[0];
+        grid[2 * kk[0] + 1] = out[1];
+        grid[2 * kk[1]] = out[2];
+        grid[2 * kk[1] + 1] = out[3];
+        k += 2;
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn blocked_grid_values_match_one_dot_per_node() {
+        let dmp = Dmp::new(crate::Settings::default()).unwrap();
+        let resp = dmp.response_for(0.7).unwrap();
+        let m = resp.m;
+        let w: Vec<f64> = (0..m).map(|a| (a as f64 * 0.37).sin() * 1e3).collect();
+        let (e0, kj) = (-0.8, 1.3e-3);
+        let mut fast = Vec::new();
+        grid_values(&resp, &w, e0, kj, true, &mut fast);
+        let mut plain = vec![0.0; fast.len()];
+        grid_values_body::<false>(&resp, &w, e0, kj, &mut plain);
+        for k in 0..=resp.n {
+            for d in 0..2 {
+                let row = resp.row(k, d);
+                let naive =
+                    e0 * row[m] + kj * row[..m].iter().zip(&w).map(|(r, x)| r * x).sum::<f64>();
+                let scale = naive.abs().max(1e-3);
+                for v in [fast[2 * k + d], plain[2 * k + d]] {
+                    assert!(
+                        (v - naive).abs() <= 1e-12 * scale,
+                        "node {k} d {d}: {v} vs {naive}"
+                    );
+                }
+            }
+        }
+        grid_values(&resp, &w, e0, kj, false, &mut fast);
+        assert!(fast.iter().all(|&v| v == 0.0));
     }
 }
