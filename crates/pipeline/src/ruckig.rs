@@ -133,17 +133,78 @@ impl Baseline {
     }
 }
 
-/// The worst-case pose of the tuning: axis 2 forward by 90 deg and axis 3 back by 90 deg, so
-/// the upper arm and the forearm both point horizontally forward (OPW-style arms, axis 3 zero
-/// with the forearm perpendicular to the upper arm), the wrist straight.
-pub fn worst_case_pose(model: &Model) -> Vec<f64> {
-    let mut q = vec![0.0; model.nv];
-    let half = std::f64::consts::FRAC_PI_2;
-    if model.nv >= 3 {
-        q[1] = half.clamp(model.lower[1], model.upper[1]);
-        q[2] = (-half).clamp(model.lower[2], model.upper[2]);
+/// The worst-case pose of the tuning: the arm stretched out as far from axis 1 as its joints
+/// allow, i.e. the pose that maximises axis 1's inertia `M_00(q)` with `payload`. Found for any
+/// arm, with no kinematic family assumed, by coordinate ascent over joints 2.. (sweeps of a
+/// 2.5 deg grid over each joint's range until no sweep improves) from 25 starts (zero and 24
+/// seeded random poses; one start alone stops in local maxima such as the arm stretched
+/// backwards over a joint limit): on the IRB 1100 it is the stretched OPW pose, on the UR5e
+/// shoulder and elbow near 0. About 10^5 CRBAs (0.1 s), once per tuning.
+pub fn worst_case_pose(model: &Model, payload: &Payload) -> Result<Vec<f64>> {
+    let mut m = model.clone();
+    m.set_payload(payload)?;
+    let mut data = Data::new(&m);
+    let n = m.nv;
+    let step = 2.5f64.to_radians();
+    let range = |j: usize| {
+        let lo = m.lower[j].max(-std::f64::consts::PI);
+        let hi = m.upper[j].min(std::f64::consts::PI);
+        (lo, hi)
+    };
+    // A small deterministic generator (splitmix64): the pose must not depend on a crate's RNG.
+    let mut state = 0x5eed_0f_a11_u64;
+    let mut uniform = || {
+        state = state.wrapping_add(0x9e37_79b9_7f4a_7c15);
+        let mut z = state;
+        z = (z ^ (z >> 30)).wrapping_mul(0xbf58_476d_1ce4_e5b9);
+        z = (z ^ (z >> 27)).wrapping_mul(0x94d0_49bb_1331_11eb);
+        ((z ^ (z >> 31)) >> 11) as f64 / (1u64 << 53) as f64
+    };
+    let mut best_q = Vec::new();
+    let mut best = f64::NEG_INFINITY;
+    for start in 0..25 {
+        let mut q: Vec<f64> = (0..n)
+            .map(|j| {
+                let (lo, hi) = range(j);
+                if start == 0 || j == 0 {
+                    0.0f64.clamp(lo, hi)
+                } else {
+                    lo + uniform() * (hi - lo)
+                }
+            })
+            .collect();
+        let mut value = crba(&m, &mut data, &q)[(0, 0)];
+        for _ in 0..10 {
+            let before = value;
+            for j in 1..n {
+                let (lo, hi) = range(j);
+                let mut arg = q[j];
+                for i in (lo / step).ceil() as i64..=(hi / step).floor() as i64 {
+                    q[j] = i as f64 * step;
+                    let v = crba(&m, &mut data, &q)[(0, 0)];
+                    if v > value * (1.0 + 1e-9) {
+                        (value, arg) = (v, q[j]);
+                    }
+                }
+                q[j] = arg;
+            }
+            if value <= before * (1.0 + 1e-9) {
+                break;
+            }
+        }
+        if value > best * (1.0 + 1e-9) {
+            (best, best_q) = (value, q);
+        }
     }
-    q
+    // Joints that do not matter (a flange turn under a point payload) go back to zero.
+    for j in 1..n {
+        let keep = best_q[j];
+        best_q[j] = 0.0f64.clamp(range(j).0, range(j).1);
+        if crba(&m, &mut data, &best_q)[(0, 0)] < best * (1.0 - 1e-9) {
+            best_q[j] = keep;
+        }
+    }
+    Ok(best_q)
 }
 
 /// `a_ref_j = tau_max_j / M_jj(q, payload)`.
@@ -183,7 +244,7 @@ pub fn tune(
     margin: f64,
     dt: f64,
 ) -> Result<Tuning> {
-    let q_ref = worst_case_pose(model);
+    let q_ref = worst_case_pose(model, heaviest)?;
     let a_ref = reference_accelerations(model, &q_ref, heaviest)?;
     let limits_at = |c: f64| Limits {
         velocity: velocity.to_vec(),
@@ -267,19 +328,77 @@ pub fn tune(
 mod tests {
     use super::*;
 
-    fn robot() -> Model {
-        let path = concat!(
-            env!("CARGO_MANIFEST_DIR"),
-            "/../../fixtures/robots/irb1100_4_058.urdf"
+    fn fixture(name: &str) -> Model {
+        let path = format!(
+            "{}/../../fixtures/robots/{name}",
+            env!("CARGO_MANIFEST_DIR")
         );
         Model::from_urdf_file(path).expect("fixture")
     }
 
+    fn robot() -> Model {
+        fixture("irb1100_4_058.urdf")
+    }
+
+    #[test]
+    fn worst_case_pose_maximises_the_base_inertia_on_any_arm() {
+        // Against the stretched poses a user would pick by hand for each family, and random poses.
+        let p = Payload::point_mass(3.0, nalgebra::Vector3::zeros());
+        let h = std::f64::consts::FRAC_PI_2;
+        for (name, by_hand) in [
+            ("irb1100_4_058.urdf", vec![0.0, h, -h, 0.0, 0.0, 0.0]),
+            ("ur5e.urdf", vec![0.0; 6]),
+            (
+                "franka_panda_dh.urdf",
+                vec![0.0, h, 0.0, -0.07, 0.0, h, 0.0],
+            ),
+        ] {
+            let m = fixture(name);
+            let q = worst_case_pose(&m, &p).unwrap();
+            let mut mp = m.clone();
+            mp.set_payload(&p).unwrap();
+            let mut data = Data::new(&mp);
+            let mut m00 = |q: &[f64]| crba(&mp, &mut data, q)[(0, 0)];
+            let found = m00(&q);
+            let hand: Vec<f64> = by_hand
+                .iter()
+                .enumerate()
+                .map(|(j, v)| v.clamp(m.lower[j], m.upper[j]))
+                .collect();
+            assert!(
+                found >= m00(&hand) * (1.0 - 1e-9),
+                "{name}: {found} < {}",
+                m00(&hand)
+            );
+            let mut rng = 0x9e3779b97f4a7c15u64;
+            for _ in 0..200 {
+                let r: Vec<f64> = (0..m.nv)
+                    .map(|j| {
+                        rng = rng
+                            .wrapping_mul(6364136223846793005)
+                            .wrapping_add(1442695040888963407);
+                        let u = (rng >> 11) as f64 / (1u64 << 53) as f64;
+                        m.lower[j] + u * (m.upper[j] - m.lower[j])
+                    })
+                    .collect();
+                assert!(
+                    found >= m00(&r) * 0.999,
+                    "{name}: a random pose has more base inertia"
+                );
+            }
+            assert!(
+                q.iter()
+                    .enumerate()
+                    .all(|(j, v)| (m.lower[j]..=m.upper[j]).contains(v))
+            );
+        }
+    }
+
     #[test]
     fn stretched_pose_is_horizontal() {
-        // Tool and axis 2 at about the same height, tool far forward: the arm is stretched out.
+        // Tool and axis 2 at about the same height, tool far out: the arm is stretched out.
         let m = robot();
-        let q = worst_case_pose(&m);
+        let q = worst_case_pose(&m, &Payload::point_mass(4.0, nalgebra::Vector3::zeros())).unwrap();
         let mut data = Data::new(&m);
         let tool = tomp_dynamics::tool_pose(&m, &mut data, &q);
         let shoulder = m.joint_placement(1).translation.vector;
@@ -289,7 +408,8 @@ mod tests {
             tool.translation.z,
             shoulder.z
         );
-        assert!(tool.translation.x > 0.45, "tool x {}", tool.translation.x);
+        let reach = tool.translation.x.hypot(tool.translation.y);
+        assert!(reach > 0.45, "tool {:?}", tool.translation);
     }
 
     #[test]
