@@ -152,7 +152,7 @@ pub fn worst_case_pose(model: &Model, payload: &Payload) -> Result<Vec<f64>> {
         (lo, hi)
     };
     // A small deterministic generator (splitmix64): the pose must not depend on a crate's RNG.
-    let mut state = 0x5eed_0f_a11_u64;
+    let mut state = 0x0005_eed0_fa11_u64;
     let mut uniform = || {
         state = state.wrapping_add(0x9e37_79b9_7f4a_7c15);
         let mut z = state;
