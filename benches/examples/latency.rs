@@ -4,14 +4,13 @@
 //! Criterion's benches report means of a cycle of queries; a controller cares about the tail.
 //!
 //! ```text
-//! cargo run --release -p tomp-benches --example latency -- MODEL EVAL_JSON [COUNT] [REPS] [K] [--half]
+//! cargo run --release -p tomp-benches --example latency -- MODEL EVAL_JSON [COUNT] [REPS] [K]
 //! ```
 //!
 //! `EVAL_JSON` is `tomp eval --json`'s output (its `queries[].x` are the test queries: start,
 //! goal, payload mass); `COUNT` (default all) takes the first ones, `REPS` (default 3) repeats
 //! the whole list, `K` keeps only the model's first `K` principal-component scores
-//! ([`tomp_planner::TrainedModel::keep_components`]), `--half` reads half-precision GP weights
-//! ([`tomp_planner::PlanSettings::half_precision_weights`]). Prints one JSON object.
+//! ([`tomp_planner::TrainedModel::keep_components`]). Prints one JSON object.
 
 use std::time::Instant;
 use tomp_planner::clock::thread_cpu_time;
@@ -22,9 +21,7 @@ fn quantile(sorted: &[f64], q: f64) -> f64 {
 }
 
 fn main() -> Result<(), Box<dyn std::error::Error>> {
-    let mut args: Vec<String> = std::env::args().skip(1).collect();
-    let half = args.iter().any(|a| a == "--half");
-    args.retain(|a| a != "--half");
+    let args: Vec<String> = std::env::args().skip(1).collect();
     let [model, queries, rest @ ..] = &args[..] else {
         return Err("usage: latency MODEL EVAL_JSON [COUNT] [REPS] [K]".into());
     };
@@ -36,14 +33,7 @@ fn main() -> Result<(), Box<dyn std::error::Error>> {
         let rms = trained.keep_components(k)?;
         eprintln!("kept {k} components (added RMS reconstruction error {rms:.2e} weight std)");
     }
-    let mut planner = Planner::from_trained(trained)?;
-    if half {
-        let settings = tomp_planner::PlanSettings {
-            half_precision_weights: true,
-            ..planner.settings().clone()
-        };
-        planner = planner.with_settings(settings)?;
-    }
+    let planner = Planner::from_trained(trained)?;
     let d = planner.robot().nv;
     let doc: serde_json::Value = serde_json::from_str(&std::fs::read_to_string(queries)?)?;
     let list = doc["queries"]

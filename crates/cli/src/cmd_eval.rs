@@ -59,10 +59,6 @@ pub struct EvalArgs {
     /// weight stream per plan); what it costs shows in the rows.
     #[arg(long, value_name = "K")]
     pub components: Option<usize>,
-    /// Half-precision GP weights in the shipped planner (one scale per output): what the
-    /// quarter-size weight stream costs shows in the rows.
-    #[arg(long)]
-    pub half_weights: bool,
     /// No progress bar.
     #[arg(long)]
     pub quiet: bool,
@@ -197,13 +193,6 @@ pub fn run(a: &EvalArgs) -> Result<()> {
         let rms = m.keep_components(k)?;
         eprintln!("kept {k} principal components: their truncation adds {rms:.2e} weight std RMS");
         planner = Planner::from_trained(m)?.with_settings(planner.settings().clone())?;
-    }
-    if a.half_weights {
-        let settings = PlanSettings {
-            half_precision_weights: true,
-            ..planner.settings().clone()
-        };
-        planner = planner.with_settings(settings)?;
     }
     if a.f64_weights {
         let exact =

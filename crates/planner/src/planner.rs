@@ -114,9 +114,6 @@ impl Planner {
         model
             .gp
             .set_single_precision_weights(settings.single_precision_weights);
-        model
-            .gp
-            .set_half_precision_weights(settings.half_precision_weights);
         Ok(Planner {
             tau_max: positive_or_inf(&robot.effort_limit),
             qd_max: positive_or_inf(&robot.velocity_limit),
@@ -146,9 +143,6 @@ impl Planner {
         self.model
             .gp
             .set_single_precision_weights(settings.single_precision_weights);
-        self.model
-            .gp
-            .set_half_precision_weights(settings.half_precision_weights);
         self.settings = settings;
         Ok(self)
     }

@@ -84,13 +84,6 @@ pub struct PlanSettings {
     /// checked with the f64 dynamics either way. Default `true`.
     #[serde(default = "yes")]
     pub single_precision_weights: bool,
-    /// The GP mean reads half-precision copies of its weights instead (one scale per output,
-    /// F16C conversion): half the bytes of f32 again. The weights keep 11 significant bits, so
-    /// the raw prediction moves more than with f32 (the mean is a long sum with cancellation);
-    /// every plan is still corrected and checked with the f64 dynamics. Measured in
-    /// EXPERIMENTS.md (session 6) before it becomes a default. Default `false`.
-    #[serde(default)]
-    pub half_precision_weights: bool,
     /// What the time scaling aims for. Default [`TimeScaling::Prolong`] (the paper's rule).
     #[serde(default)]
     pub time_scaling: TimeScaling,
@@ -229,7 +222,6 @@ impl Default for PlanSettings {
             max_speed_correction: 0.15,
             max_torque_correction: 0.5,
             single_precision_weights: true,
-            half_precision_weights: false,
             time_scaling: TimeScaling::Prolong,
             target_utilization: 1.0,
             min_time_scaling: 0.8,

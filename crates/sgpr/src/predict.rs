@@ -46,26 +46,10 @@ pub(crate) struct Core {
     /// A run-time choice: not serialised (a deserialised model uses f64 weights).
     #[serde(skip)]
     pub alpha32: Option<Vec<f32>>,
-    /// Optional half-precision copy of `alpha` (quarter of the bytes), each output scaled by its
-    /// own factor so that every weight is within the f16 range: `alpha[a * p + j] ~
-    /// alpha16.scale[j] * alpha16.bits[a * p + j]`. A run-time choice, not serialised; used by
-    /// the mean in place of `alpha32` when set.
-    #[serde(skip)]
-    pub alpha16: Option<HalfWeights>,
     pub variance: Option<VarianceFactors>,
     /// Split the single-query mean over two rayon tasks (run-time choice, not serialised).
     #[serde(skip)]
     pub split_mean: bool,
-}
-
-/// Half-precision weights with one scale per output (see `Core::alpha16`).
-#[derive(Clone, Debug, PartialEq)]
-pub(crate) struct HalfWeights {
-    /// `alpha / scale` rounded to f16, row-major `m x p`.
-    pub bits: Vec<half::f16>,
-    /// Per output: the largest `|alpha|` of the column over 2^14 (so scaled weights stay below
-    /// 2^14, far inside the f16 range of 65504, and above its normal minimum unless tiny).
-    pub scale: Vec<f64>,
 }
 
 /// Caller-owned workspace for single-query prediction; sized by [`crate::SparseGp::scratch`]
@@ -174,7 +158,6 @@ impl Core {
             basis_t: basis.t.clone(),
             alpha,
             alpha32: None,
-            alpha16: None,
             variance,
             split_mean: false,
         }
@@ -244,9 +227,6 @@ impl Core {
     #[inline]
     fn accumulate(&self, first: usize, k: &[f64], out: &mut [f64]) {
         let (p, rows) = (self.p, first..first + k.len());
-        if let Some(h) = &self.alpha16 {
-            return combine_f16(&h.bits[rows.start * p..rows.end * p], &h.scale, k, p, out);
-        }
         match &self.alpha32 {
             Some(a32) => combine_f32(&a32[rows.start * p..rows.end * p], k, p, out),
             None => combine_f64(&self.alpha[rows.start * p..rows.end * p], k, p, out),
@@ -295,7 +275,6 @@ impl Core {
             });
         }
         let q = keep.len();
-        let half = self.alpha16.is_some();
         let mut alpha = Vec::with_capacity(self.m * q);
         for row in self.alpha.chunks_exact(p) {
             alpha.extend(keep.iter().map(|&j| row[j]));
@@ -307,35 +286,7 @@ impl Core {
         self.p = q;
         let single = self.alpha32.is_some();
         self.set_single_precision(single);
-        self.set_half_precision(half);
         Ok(())
-    }
-
-    /// Store a half-precision copy of the weights (one scale per output) and use it for the mean
-    /// in place of the f64 or f32 weights (or drop it).
-    pub fn set_half_precision(&mut self, on: bool) {
-        let p = self.p;
-        self.alpha16 = on.then(|| {
-            let mut scale = vec![0.0f64; p];
-            for row in self.alpha.chunks_exact(p) {
-                for (s, a) in scale.iter_mut().zip(row) {
-                    *s = s.max(a.abs());
-                }
-            }
-            for s in &mut scale {
-                *s = if *s > 0.0 { *s / 16384.0 } else { 1.0 };
-            }
-            let bits = self
-                .alpha
-                .chunks_exact(p)
-                .flat_map(|row| {
-                    row.iter()
-                        .zip(&scale)
-                        .map(|(a, s)| half::f16::from_f64(a / s))
-                })
-                .collect();
-            HalfWeights { bits, scale }
-        });
     }
 
     /// Store a single-precision copy of the weights and use it for the mean (or drop it).
@@ -546,94 +497,6 @@ fn combine_rows_avx2_f32(alpha: &[f32], k: &[f64], p: usize, out: &mut [f64]) {
     combine_rows_f32(alpha, k, p, out)
 }
 
-/// Half-precision weights with a scale per output: the eight-row partial sum of the unscaled
-/// weights is formed in f32, then scaled and added to the f64 accumulator `out`. Error per output
-/// at most about `2^-11 sum_a |k_a alpha_aj|` (the weight's rounding to f16; the f32 sums add
-/// the f32 path's error): 16 times the f32 path's, measured on plans in EXPERIMENTS.md.
-#[inline(always)]
-fn combine_rows_f16(alpha: &[half::f16], scale: &[f64], k: &[f64], p: usize, out: &mut [f64]) {
-    let rows8 = alpha.chunks_exact(8 * p);
-    let tail = rows8.remainder();
-    for (r, kk) in rows8.zip(k.chunks_exact(8)) {
-        let row = |i: usize| &r[i * p..(i + 1) * p];
-        let (r0, r1, r2, r3) = (row(0), row(1), row(2), row(3));
-        let (r4, r5, r6, r7) = (row(4), row(5), row(6), row(7));
-        let c: [f32; 8] = std::array::from_fn(|i| kk[i] as f32);
-        for j in 0..p {
-            let w = |r: &[half::f16]| r[j].to_f32();
-            let lo = c[1].mul_add(w(r1), c[0] * w(r0)) + c[3].mul_add(w(r3), c[2] * w(r2));
-            let hi = c[5].mul_add(w(r5), c[4] * w(r4)) + c[7].mul_add(w(r7), c[6] * w(r6));
-            out[j] += scale[j] * f64::from(lo + hi);
-        }
-    }
-    let done = k.len() - tail.len() / p;
-    for (r, &kk) in tail.chunks_exact(p).zip(&k[done..]) {
-        for ((o, a), s) in out.iter_mut().zip(r).zip(scale) {
-            *o += kk * s * a.to_f64();
-        }
-    }
-}
-
-/// [`combine_rows_f16`] with AVX2, FMA and F16C: eight weights of a row converted per
-/// instruction (`vcvtph2ps`), eight rows per pass, so the weights stream once at two bytes each.
-#[cfg(target_arch = "x86_64")]
-#[target_feature(enable = "avx2,fma,f16c")]
-fn combine_rows_f16c(alpha: &[half::f16], scale: &[f64], k: &[f64], p: usize, out: &mut [f64]) {
-    use std::arch::x86_64::*;
-    let rows8 = alpha.chunks_exact(8 * p);
-    let tail = rows8.remainder();
-    let vec_end = p / 8 * 8;
-    for (r, kk) in rows8.zip(k.chunks_exact(8)) {
-        let c: [__m256; 8] = std::array::from_fn(|i| _mm256_set1_ps(kk[i] as f32));
-        let mut j = 0;
-        while j < vec_end {
-            let mut acc = _mm256_setzero_ps();
-            for (i, ci) in c.iter().enumerate() {
-                let src = &r[i * p + j..i * p + j + 8];
-                // SAFETY: `src` holds 8 f16 values (16 bytes); unaligned loads are allowed.
-                let h = unsafe { _mm_loadu_si128(src.as_ptr().cast()) };
-                acc = _mm256_fmadd_ps(*ci, _mm256_cvtph_ps(h), acc);
-            }
-            let lo = _mm256_cvtps_pd(_mm256_castps256_ps128(acc));
-            let hi = _mm256_cvtps_pd(_mm256_extractf128_ps(acc, 1));
-            let (o, s) = (&mut out[j..j + 8], &scale[j..j + 8]);
-            // SAFETY: `o` and `s` hold 8 f64 values each; unaligned loads and stores.
-            unsafe {
-                let s0 = _mm256_loadu_pd(s.as_ptr());
-                let s1 = _mm256_loadu_pd(s.as_ptr().add(4));
-                let o0 = _mm256_fmadd_pd(lo, s0, _mm256_loadu_pd(o.as_ptr()));
-                let o1 = _mm256_fmadd_pd(hi, s1, _mm256_loadu_pd(o.as_ptr().add(4)));
-                _mm256_storeu_pd(o.as_mut_ptr(), o0);
-                _mm256_storeu_pd(o.as_mut_ptr().add(4), o1);
-            }
-            j += 8;
-        }
-        for j in vec_end..p {
-            let mut sum = 0.0f32;
-            for (i, &ki) in kk.iter().enumerate() {
-                sum = (ki as f32).mul_add(r[i * p + j].to_f32(), sum);
-            }
-            out[j] += scale[j] * f64::from(sum);
-        }
-    }
-    let done = k.len() - tail.len() / p;
-    for (r, &kk) in tail.chunks_exact(p).zip(&k[done..]) {
-        for ((o, a), s) in out.iter_mut().zip(r).zip(scale) {
-            *o += kk * s * a.to_f64();
-        }
-    }
-}
-
-fn combine_f16(alpha: &[half::f16], scale: &[f64], k: &[f64], p: usize, out: &mut [f64]) {
-    #[cfg(target_arch = "x86_64")]
-    if has_avx2_fma() && std::is_x86_feature_detected!("f16c") {
-        // SAFETY: the CPU supports AVX2, FMA and F16C (checked just above).
-        unsafe { combine_rows_f16c(alpha, scale, k, p, out) };
-        return;
-    }
-    combine_rows_f16(alpha, scale, k, p, out)
-}
-
 #[inline]
 fn has_avx2_fma() -> bool {
     #[cfg(target_arch = "x86_64")]
@@ -698,68 +561,4 @@ fn sq_dist_exp(basis_t: &[f64], m: usize, first: usize, u: &[f64], k: &mut [f64]
         return;
     }
     sq_dist_exp_body(basis_t, m, first, u, k)
-}
-
-#[cfg(test)]
-mod tests {
-    use super::*;
-
-    /// Half-precision products against the exact f64 sum, scalar and F16C paths: within the
-    /// rounding of the weights to 11 bits (plus f32 sums), and the two paths within f32 rounding
-    /// of each other. 61 rows (an 8-row tail of 5) and 19 outputs (an 8-lane tail of 3).
-    #[test]
-    fn half_precision_products_are_within_their_rounding() {
-        let (m, p) = (61usize, 19usize);
-        let mut state = 7u64;
-        let mut next = || {
-            state = state
-                .wrapping_mul(6364136223846793005)
-                .wrapping_add(1442695040888963407);
-            ((state >> 11) as f64 / (1u64 << 53) as f64) * 2.0 - 1.0
-        };
-        // Columns of very different magnitudes, as the weights of PCA scores are.
-        let alpha: Vec<f64> = (0..m * p)
-            .map(|i| next() * 10f64.powi((i % p) as i32 - 9))
-            .collect();
-        let k: Vec<f64> = (0..m).map(|_| 0.5 * (next() + 1.0)).collect();
-        let mut core_alpha = HalfWeights {
-            bits: Vec::new(),
-            scale: vec![0.0; p],
-        };
-        for row in alpha.chunks_exact(p) {
-            for (s, a) in core_alpha.scale.iter_mut().zip(row) {
-                *s = s.max(a.abs());
-            }
-        }
-        for s in &mut core_alpha.scale {
-            *s /= 16384.0;
-        }
-        core_alpha.bits = alpha
-            .chunks_exact(p)
-            .flat_map(|r| {
-                r.iter()
-                    .zip(&core_alpha.scale)
-                    .map(|(a, s)| half::f16::from_f64(a / s))
-            })
-            .collect();
-        let mut scalar = vec![0.0; p];
-        combine_rows_f16(&core_alpha.bits, &core_alpha.scale, &k, p, &mut scalar);
-        let mut dispatched = vec![0.0; p];
-        combine_f16(&core_alpha.bits, &core_alpha.scale, &k, p, &mut dispatched);
-        for j in 0..p {
-            let exact: f64 = (0..m).map(|a| k[a] * alpha[a * p + j]).sum();
-            let abs: f64 = (0..m).map(|a| (k[a] * alpha[a * p + j]).abs()).sum();
-            let bound = abs * (2f64.powi(-11) + 8.0 * 2f64.powi(-24));
-            for v in [scalar[j], dispatched[j]] {
-                assert!(
-                    (v - exact).abs() <= bound,
-                    "output {j}: {v} vs {exact} (bound {bound:e})"
-                );
-            }
-            assert!(
-                (scalar[j] - dispatched[j]).abs() <= abs * 16.0 * 2f64.powi(-24),
-                "output {j}: paths differ"
-            );
-        }
-    }
 }

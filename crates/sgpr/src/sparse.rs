@@ -198,21 +198,6 @@ impl SparseGp {
         self.core.set_single_precision(on);
     }
 
-    /// Half-precision weights for the mean (`true`), one scale per output, in place of the f64
-    /// or single-precision ones: a quarter of the f64 bytes per query, for a mean that is bound
-    /// by memory bandwidth (the weight stream of m x p values). The weights are rounded to 11
-    /// significant bits, so the mean moves by up to about `2^-11 sum_a |k_a alpha_aj|`; where
-    /// the sum cancels heavily (long length scales) that is far more than the f32 path's, so
-    /// measure it on the model (EXPERIMENTS.md, session 6). `false` drops the copy.
-    pub fn set_half_precision_weights(&mut self, on: bool) {
-        self.core.set_half_precision(on);
-    }
-
-    /// Whether the mean reads half-precision weights.
-    pub fn half_precision_weights(&self) -> bool {
-        self.core.alpha16.is_some()
-    }
-
     /// Split the single-query mean ([`SparseGp::predict_mean_into`]) over two rayon tasks
     /// (`true`), each computing the kernel values and the weight product for half of the `m`
     /// basis points, or keep it on the calling thread (`false`, the default). The product is
