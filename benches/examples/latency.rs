@@ -10,7 +10,8 @@
 //! `EVAL_JSON` is `tomp eval --json`'s output (its `queries[].x` are the test queries: start,
 //! goal, payload mass); `COUNT` (default all) takes the first ones, `REPS` (default 3) repeats
 //! the whole list, `K` keeps only the model's first `K` principal-component scores
-//! ([`tomp_planner::TrainedModel::keep_components`]). Prints one JSON object.
+//! ([`tomp_planner::TrainedModel::keep_components`]). Prints one JSON object: all calls, then the
+//! learned plans and the optimal fallback's separately.
 
 use std::time::Instant;
 use tomp_planner::clock::thread_cpu_time;
@@ -64,6 +65,8 @@ fn main() -> Result<(), Box<dyn std::error::Error>> {
     let mut scratch = planner.scratch();
     let mut out = planner.output();
     let (mut cpu, mut wall) = (Vec::new(), Vec::new());
+    // Thread CPU of the learned plans alone, and of the optimal fallback's.
+    let (mut learned_cpu, mut fallback_cpu) = (Vec::new(), Vec::new());
     let (mut speed, mut limit, mut torque, mut scaled, mut optimal, mut errors) =
         (0, 0, 0, 0, 0, 0);
     for rep in 0..reps {
@@ -71,7 +74,13 @@ fn main() -> Result<(), Box<dyn std::error::Error>> {
             let (c0, w0) = (thread_cpu_time(), Instant::now());
             let r = planner.plan_into(input, &mut scratch, &mut out);
             wall.push(w0.elapsed().as_secs_f64() * 1e6);
-            cpu.push((thread_cpu_time() - c0) * 1e6);
+            let c = (thread_cpu_time() - c0) * 1e6;
+            cpu.push(c);
+            match (&r, out.source) {
+                (Ok(()), Source::Optimal) => fallback_cpu.push(c),
+                (Ok(()), _) => learned_cpu.push(c),
+                _ => {}
+            }
             if rep > 0 {
                 continue;
             }
@@ -87,13 +96,18 @@ fn main() -> Result<(), Box<dyn std::error::Error>> {
             }
         }
     }
-    cpu.sort_by(f64::total_cmp);
-    wall.sort_by(f64::total_cmp);
+    for v in [&mut cpu, &mut wall, &mut learned_cpu, &mut fallback_cpu] {
+        v.sort_by(f64::total_cmp);
+    }
     let stats = |v: &[f64]| {
+        if v.is_empty() {
+            return serde_json::Value::Null;
+        }
         serde_json::json!({
             "median": quantile(v, 0.5),
             "p99": quantile(v, 0.99),
             "max": v[v.len() - 1],
+            "calls": v.len(),
         })
     };
     let report = serde_json::json!({
@@ -102,6 +116,8 @@ fn main() -> Result<(), Box<dyn std::error::Error>> {
         "reps": reps,
         "cpu_us": stats(&cpu),
         "wall_us": stats(&wall),
+        "learned_cpu_us": stats(&learned_cpu),
+        "fallback_cpu_us": stats(&fallback_cpu),
         "speed_correction": speed,
         "limit_correction": limit,
         "torque_correction": torque,
