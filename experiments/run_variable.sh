@@ -22,7 +22,6 @@ $T eval --scenario $S --model "$OUT/variable.tomp" --test-queries 2025 --referen
 $T eval --scenario $S --model "$OUT/variable.tomp" --test-queries 200 --reference "$OUT/ref200.json" \
   --topp --json "$OUT/eval_topp.json"
 python3 tools/merge_eval.py "$OUT/eval.json" --topp "$OUT/eval_topp.json" \
-  --carry experiments/variable.json:active_learning \
   --set 'ground_truth={"transcription": "fine", "intervals": 80, "jerk_penalty": 1e-08, "dmp_basis": 40, "inducing": 4250, "components": 100}' \
   --out "$OUT/variable.json"
 $T plots --eval "$OUT/variable.json" --out "$OUT/plots"
