@@ -13,21 +13,30 @@ T=${TOMP:-target/release/tomp}
 # queries at the nominal limits for the no-intervention row.
 $T generate --scenario $S --out "$OUT/ds"
 $T generate --scenario $S --torque-scale 1.0 --out "$OUT/nominal-ds"
-# Models: m = 8,500 inducing points, M = 40 DMP basis functions per joint: the ground truth is on
-# the fine transcription ([generate] optimal = "fine"), whose sharper acceleration profiles the
-# default 30 encode with 10 % (median) acceleration error against 7 % with 40; measured on 100 of the
-# test queries against IPOPT, the shipped plans are 1.13 % slower with 30 and 0.90 % with 40
-# (EXPERIMENTS.md, session 5).
-[ -f "$OUT/fixed.tomp" ] || $T train --dataset "$OUT/ds" --basis 40 --out "$OUT/fixed.tomp"
-[ -f "$OUT/nominal.tomp" ] || $T train --dataset "$OUT/nominal-ds" --basis 40 --out "$OUT/nominal.tomp"
+# Models: M = 40 DMP basis functions per joint: the ground truth is on the fine transcription
+# ([generate] optimal = "fine"), whose sharper acceleration profiles the default 30 encode with 10 %
+# (median) acceleration error against 7 % with 40; measured on 100 of the test queries against IPOPT,
+# the shipped plans are 1.13 % slower with 30 and 0.90 % with 40 (EXPERIMENTS.md, session 5).
+# m = 4,250 inducing points and k = 100 principal components plan as well as the paper's m = 8,500
+# with the 175 components the PCA tolerance keeps, at half the latency (BENCHMARKS.md, session 6).
+M="--basis 40 --inducing 4250 --components 100"
+[ -f "$OUT/fixed.tomp" ] || $T train --dataset "$OUT/ds" $M --out "$OUT/fixed.tomp"
+[ -f "$OUT/nominal.tomp" ] || $T train --dataset "$OUT/nominal-ds" $M --out "$OUT/nominal.tomp"
 # Fig. 2: MI, entropy and random subsets of the full enumeration against it (2,025 test queries;
 # the optimal reference is solved once and cached in ref.json).
 $T sweep --scenario $S --dataset "$OUT/ds" --reference "$OUT/ref.json" --test-queries 2025 \
   --counts 8,12,16,20,24,28,31,36,40,48,56 --full-model "$OUT/fixed.tomp" --out "$OUT/sweep.json"
 # Table 1, Ruckig baseline (Fig. 4, 5), warm start, outside-the-box queries.
 $T eval --scenario $S --model "$OUT/fixed.tomp" --nominal-model "$OUT/nominal.tomp" \
-  --test-queries 2025 --reference "$OUT/ref.json" --ruckig --warm-start 100 --outside 200 \
-  --sweep "$OUT/sweep.json" --json "$OUT/fixed.json"
+  --test-queries 2025 --reference "$OUT/ref.json" --ruckig --warm-start 100 --outside 100 \
+  --sweep "$OUT/sweep.json" --json "$OUT/eval.json"
+# TOPP-RA on the straight line (unlimited and jerk-limited) on the first 200 test queries (the
+# jerk-limited variant takes about a second per query), merged in as `topp`.
+$T eval --scenario $S --model "$OUT/fixed.tomp" --test-queries 200 --reference "$OUT/ref200.json" \
+  --topp --json "$OUT/eval_topp.json"
+python3 tools/merge_eval.py "$OUT/eval.json" --topp "$OUT/eval_topp.json" \
+  --set 'ground_truth={"transcription": "fine", "intervals": 80, "jerk_penalty": 1e-08, "dmp_basis": 40, "inducing": 4250, "components": 100}' \
+  --out "$OUT/fixed.json"
 $T plots --eval "$OUT/fixed.json" --out "$OUT/plots"
 python3 tools/experiments_tables.py "$OUT/fixed.json"
 # The shipped plans against the independent IPOPT transcription (96 intervals, exact 1 kHz check) on
