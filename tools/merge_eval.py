@@ -6,7 +6,8 @@
 
 EVAL_JSON is the main `tomp eval --json` output (Table 1, Ruckig, warm start, outside queries).
 --topp takes the `topp` block of a separate `tomp eval --topp` run (usually on fewer queries, since
-the jerk-limited TOPP-RA takes about a second per query) and records its query count. --carry
+the jerk-limited TOPP-RA takes about a second per query), records its query count and copies its
+per-query `topp_*` fields onto the same (first) queries. --carry
 copies keys from an earlier experiment JSON (an active-learning sweep that was not rerun, for
 instance) and --set adds literal JSON values (`ground_truth={"transcription": "fine", ...}`).
 Every value comes from a file a command wrote; nothing is typed in by hand except --set's labels.
@@ -53,6 +54,13 @@ def main(argv):
             f"`tomp eval --test-queries {t['test_queries']} --topp` run on the same model"
         )
         doc["topp"] = block
+        # The per-query TOPP-RA fields (the figures' series) of those first queries.
+        for i, (q, tq) in enumerate(zip(doc["queries"], t["queries"])):
+            if q["x"] != tq["x"]:
+                sys.exit(f"{topp}: query {i} is not the same query as in {src}")
+            for k, v in tq.items():
+                if k.startswith("topp_"):
+                    q[k] = v
     for c in carries:
         path, _, keys = c.partition(":")
         with open(path) as f:
