@@ -76,9 +76,10 @@ pub struct LimitScratch {
 }
 
 impl LimitScratch {
-    /// Buffers sized for `n_basis` basis functions and up to `max_nodes` active nodes, so that
-    /// not even the first call grows them.
-    pub fn with_capacity(n_basis: usize, max_nodes: usize) -> Self {
+    /// Buffers sized for `settings` (its basis functions and RK4 grid) and up to `max_nodes`
+    /// active nodes, so that not even the first call grows them.
+    pub fn with_capacity(settings: &crate::Settings, max_nodes: usize) -> Self {
+        let n_basis = settings.n_basis;
         let r = 3 + max_nodes;
         Self {
             rows: Vec::with_capacity(r * n_basis),
@@ -90,7 +91,7 @@ impl LimitScratch {
             dw: Vec::with_capacity(n_basis),
             z: Vec::with_capacity(r),
             tmp: Vec::with_capacity(r),
-            grid: Vec::new(),
+            grid: Vec::with_capacity(2 * (settings.rk4_steps + 1)),
         }
     }
 }

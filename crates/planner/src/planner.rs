@@ -199,7 +199,7 @@ impl Planner {
             rigid,
             split: TorqueSplit::new(d, cap),
             dec_scratch: tomp_dmp3::DecodeScratch::new(d),
-            limits: LimitScratch::with_capacity(self.model.dmp.n_basis, CORRECTION_NODES),
+            limits: LimitScratch::with_capacity(&self.model.dmp, CORRECTION_NODES),
             bounds: Vec::with_capacity(cap * d),
             backup: Vec::with_capacity(d * self.model.dmp.n_basis),
             still: vec![false; d],
