@@ -303,8 +303,8 @@ impl Dmp {
             };
             let node_of = |s: f64| ((s * n as f64).round() as usize).min(n);
             let bounds = || limits.node_bounds.iter().filter(move |b| b.joint == j);
-            // The dot product with independent partial sums (a sequential sum of M terms is
-            // bound by the add latency; this closure is most of a correction's time).
+            // One node's value (the node bounds and the pinned rows' targets); the scans of every
+            // node read `grid` (see `grid_values`).
             let value = |w: &[f64], k: usize, d: usize| {
                 let row = resp.row(k, d);
                 let acc = e0 * row[m] + kj * dot(w, &row[..m]);
