@@ -138,8 +138,9 @@ impl Baseline {
 /// arm, with no kinematic family assumed, by coordinate ascent over joints 2.. (sweeps of a
 /// 2.5 deg grid over each joint's range until no sweep improves) from 25 starts (zero and 24
 /// seeded random poses; one start alone stops in local maxima such as the arm stretched
-/// backwards over a joint limit): on the IRB 1100 it is the stretched OPW pose, on the UR5e
-/// shoulder and elbow near 0. About 10^5 CRBAs (0.1 s), once per tuning.
+/// backwards over a joint limit): on the IRB 1100 the arm stretched horizontally backwards (axis 2
+/// -90 deg, axis 3 -87.5 deg), on the UR5e shoulder and elbow at 0 with the wrist bent outwards.
+/// About 10^5 CRBAs (0.1 s), once per tuning.
 pub fn worst_case_pose(model: &Model, payload: &Payload) -> Result<Vec<f64>> {
     let mut m = model.clone();
     m.set_payload(payload)?;
