@@ -1,15 +1,17 @@
 #!/usr/bin/env python3
 """Assemble an experiment JSON (experiments/fixed.json, variable.json) from `tomp eval` outputs.
 
-  python3 tools/merge_eval.py EVAL_JSON --out OUT [--topp TOPP_EVAL_JSON]
-      [--carry OLD_JSON:key[,key...]] [--set key=JSON_VALUE ...]
+  python3 tools/merge_eval.py EVAL_JSON --out OUT [--topp TOPP_EVAL_JSON] [--sweep SWEEP_JSON]
+      [--carry OLD_JSON:key[,key...]] [--attach key=JSON_FILE ...] [--set key=JSON_VALUE ...]
 
 EVAL_JSON is the main `tomp eval --json` output (Table 1, Ruckig, warm start, outside queries).
 --topp takes the `topp` block of a separate `tomp eval --topp` run (usually on fewer queries, since
 the jerk-limited TOPP-RA takes about a second per query), records its query count and copies its
-per-query `topp_*` fields onto the same (first) queries. --carry
+per-query `topp_*` fields onto the same (first) queries. --sweep takes a `tomp sweep --out` file as
+the `active_learning` block (what `tomp eval --sweep` copies, for a sweep run after the eval). --carry
 copies keys from an earlier experiment JSON (an active-learning sweep that was not rerun, for
-instance) and --set adds literal JSON values (`ground_truth={"transcription": "fine", ...}`).
+instance), --attach adds a whole JSON file a command wrote as one key (the `utilisation` example's
+output, say) and --set adds literal JSON values (`ground_truth={"transcription": "fine", ...}`).
 Every value comes from a file a command wrote; nothing is typed in by hand except --set's labels.
 """
 import json
@@ -20,7 +22,7 @@ def main(argv):
     if not argv or argv[0].startswith("--"):
         sys.exit(__doc__)
     src, rest = argv[0], argv[1:]
-    out, topp, carries, sets = None, None, [], []
+    out, topp, sweep, carries, attaches, sets = None, None, None, [], [], []
     i = 0
     while i < len(rest):
         flag = rest[i]
@@ -31,8 +33,12 @@ def main(argv):
             out = val
         elif flag == "--topp":
             topp = val
+        elif flag == "--sweep":
+            sweep = val
         elif flag == "--carry":
             carries.append(val)
+        elif flag == "--attach":
+            attaches.append(val)
         elif flag == "--set":
             sets.append(val)
         else:
@@ -61,6 +67,9 @@ def main(argv):
             for k, v in tq.items():
                 if k.startswith("topp_"):
                     q[k] = v
+    if sweep is not None:
+        with open(sweep) as f:
+            doc["active_learning"] = json.load(f)
     for c in carries:
         path, _, keys = c.partition(":")
         with open(path) as f:
@@ -69,6 +78,10 @@ def main(argv):
             if k not in old:
                 sys.exit(f"{path}: no key `{k}` to carry")
             doc[k] = old[k]
+    for a in attaches:
+        k, _, path = a.partition("=")
+        with open(path) as f:
+            doc[k] = json.load(f)
     for s in sets:
         k, _, v = s.partition("=")
         try:

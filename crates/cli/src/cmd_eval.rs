@@ -59,6 +59,14 @@ pub struct EvalArgs {
     /// weight stream per plan); what it costs shows in the rows.
     #[arg(long, value_name = "K")]
     pub components: Option<usize>,
+    /// Ramp of the planner's local slow-down in seconds (0: uniform time scaling only, the
+    /// session-6 rule); default: the planner's default.
+    #[arg(long, value_name = "SECONDS")]
+    pub slowdown_ramp: Option<f64>,
+    /// The planner's `max_torque_correction` (0: no torque correction by the weights);
+    /// default: the planner's default.
+    #[arg(long, value_name = "FRACTION")]
+    pub max_torque_correction: Option<f64>,
     /// No progress bar.
     #[arg(long)]
     pub quiet: bool,
@@ -193,6 +201,15 @@ pub fn run(a: &EvalArgs) -> Result<()> {
         let rms = m.keep_components(k)?;
         eprintln!("kept {k} principal components: their truncation adds {rms:.2e} weight std RMS");
         planner = Planner::from_trained(m)?.with_settings(planner.settings().clone())?;
+    }
+    if a.slowdown_ramp.is_some() || a.max_torque_correction.is_some() {
+        let d = planner.settings().clone();
+        let settings = PlanSettings {
+            slowdown_ramp: a.slowdown_ramp.unwrap_or(d.slowdown_ramp),
+            max_torque_correction: a.max_torque_correction.unwrap_or(d.max_torque_correction),
+            ..d
+        };
+        planner = planner.with_settings(settings)?;
     }
     if a.f64_weights {
         let exact =

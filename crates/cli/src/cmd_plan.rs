@@ -81,9 +81,11 @@ pub fn run(a: &PlanArgs) -> Result<()> {
     };
     println!("source: {source}");
     println!(
-        "duration {:.4} s (predicted {:.4} s, time scaling {:.4}), peak torque utilisation {:.3} (joint {}), peak velocity utilisation {:.3}, novelty {:.3}, {:.0} us{}",
+        "duration {:.4} s (predicted {:.4} s, local slow-down x{:.4} in {} segments, time scaling {:.4}), peak torque utilisation {:.3} (joint {}), peak velocity utilisation {:.3}, novelty {:.3}, {:.0} us{}",
         out.duration,
         out.predicted_duration,
+        out.time_warp.total(),
+        out.time_warp.segments.len(),
         out.time_scaling,
         out.peak_torque_utilization,
         out.peak_torque_joint + 1,

@@ -55,6 +55,13 @@ pub struct SweepArgs {
     /// Inducing points of the per-model hyperparameter fit.
     #[arg(long, default_value_t = 2000)]
     pub hyper_inducing: usize,
+    /// DMP³ basis functions per joint of every model (as `tomp train --basis`; give the full
+    /// model's).
+    #[arg(long)]
+    pub basis: Option<usize>,
+    /// At most this many principal components per model (as `tomp train --components`).
+    #[arg(long)]
+    pub components: Option<usize>,
     /// No progress bar.
     #[arg(long)]
     pub quiet: bool,
@@ -76,6 +83,8 @@ pub fn run(a: &SweepArgs) -> Result<()> {
         hyper_from: a.hyper_from.clone(),
         hyper_subset: a.hyper_subset,
         hyper_inducing: a.hyper_inducing,
+        basis: a.basis,
+        components: a.components,
     };
     let sweep = sweep(&l, &cfg, &Reporter::new(a.quiet))?;
     println!(

@@ -95,7 +95,9 @@ fn bounds(p: &Panel) -> (f64, f64, f64, f64) {
         x1 = x0 + 1.0;
     }
     let pad = ((y1 - y0) * 0.06).max(1e-9);
-    (x0, x1, y0 - pad, y1 + pad)
+    // A little room on both sides so that markers at the extremes are not cut by the frame.
+    let xpad = (x1 - x0) * 0.02;
+    (x0 - xpad, x1 + xpad, y0 - pad, y1 + pad)
 }
 
 fn draw_panels<DB: DrawingBackend>(

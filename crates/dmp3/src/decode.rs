@@ -5,6 +5,7 @@ use serde::{Deserialize, Serialize};
 
 use crate::model::{Gains, Transition, hermite, locate};
 use crate::types::check_len;
+use crate::warp::TimeWarp;
 use crate::{Dmp, Error, Primitive, Trajectory};
 
 /// Options of a decode.
@@ -249,11 +250,6 @@ impl DecodeScratch {
         t: f64,
         out: SampleMut<'_>,
     ) -> Result<(), Error> {
-        let nj = self.kappa.len();
-        check_len("q", out.q, nj)?;
-        check_len("qd", out.qd, nj)?;
-        check_len("qdd", out.qdd, nj)?;
-        check_len("jerk", out.jerk, nj)?;
         if !t.is_finite() {
             return Err(Error::NonFinite {
                 what: "sample time",
@@ -261,6 +257,48 @@ impl DecodeScratch {
             });
         }
         let s = (t / self.theta).max(0.0);
+        let it = 1.0 / self.theta;
+        self.write_sample(dmp, prim, s, t, (it, 0.0, 0.0), out)
+    }
+
+    /// The warped sample at time `t` (see [`crate::warp`]): `s` from the warp's elapsed time
+    /// `t / theta`, then the chain rule with the warp's `(s_dot, s_ddot, s_dddot)`.
+    fn sample_warped(
+        &mut self,
+        dmp: &Dmp,
+        prim: &Primitive,
+        warp: &TimeWarp,
+        t: f64,
+        out: SampleMut<'_>,
+    ) -> Result<(), Error> {
+        if !t.is_finite() {
+            return Err(Error::NonFinite {
+                what: "sample time",
+                index: 0,
+            });
+        }
+        let s = warp.phase_at((t / self.theta).max(0.0), self.last_s);
+        let rates = warp.rates(s, self.theta);
+        self.write_sample(dmp, prim, s, t, rates, out)
+    }
+
+    /// Writes the state at normalised time `s` (physical time `t`, for the error message) with
+    /// `(s_dot, s_ddot, s_dddot)` = `rates`: `qd = e' s_dot`, `qdd = e'' s_dot^2 + e' s_ddot`,
+    /// `jerk = e''' s_dot^3 + 3 e'' s_dot s_ddot + e' s_dddot`.
+    fn write_sample(
+        &mut self,
+        dmp: &Dmp,
+        prim: &Primitive,
+        s: f64,
+        t: f64,
+        (sd, sdd, sddd): (f64, f64, f64),
+        out: SampleMut<'_>,
+    ) -> Result<(), Error> {
+        let nj = self.kappa.len();
+        check_len("q", out.q, nj)?;
+        check_len("qd", out.qd, nj)?;
+        check_len("qdd", out.qdd, nj)?;
+        check_len("jerk", out.jerk, nj)?;
         if s < self.last_s {
             return Err(Error::TimeWentBack {
                 t,
@@ -276,12 +314,10 @@ impl DecodeScratch {
         let hs = 1.0 / n as f64;
         let hw = hermite(theta);
         let sc = [1.0, hs, hs * hs, hs * hs * hs];
-        let inv_theta = 1.0 / self.theta;
-        let phys = [
-            1.0 / sc[1] * inv_theta,
-            1.0 / sc[2] * inv_theta * inv_theta,
-            1.0 / sc[3] * inv_theta * inv_theta * inv_theta,
-        ];
+        // d^k e / ds^k = (d^k / d theta^k of the local interpolant) / hs^k.
+        let de = [1.0 / sc[1], 1.0 / sc[2], 1.0 / sc[3]];
+        let warped = sdd != 0.0 || sddd != 0.0;
+        let phys = [de[0] * sd, de[1] * sd * sd, de[2] * sd * sd * sd];
         for j in 0..nj {
             let mut data = [0.0; 8];
             for k in 0..4 {
@@ -304,6 +340,11 @@ impl DecodeScratch {
             out.qd[j] = o[1] * phys[0];
             out.qdd[j] = o[2] * phys[1];
             out.jerk[j] = o[3] * phys[2];
+            if warped {
+                let (e1, e2) = (o[1] * de[0], o[2] * de[1]);
+                out.qdd[j] += e1 * sdd;
+                out.jerk[j] += 3.0 * e2 * sd * sdd + e1 * sddd;
+            }
         }
         Ok(())
     }
@@ -439,6 +480,61 @@ impl Dmp {
             scratch.sample_at(
                 self,
                 prim,
+                out.times[i],
+                SampleMut {
+                    q: &mut out.q[r.clone()],
+                    qd: &mut out.qd[r.clone()],
+                    qdd: &mut out.qdd[r.clone()],
+                    jerk: &mut out.jerk[r],
+                },
+            )?;
+        }
+        Ok(())
+    }
+}
+
+impl Dmp {
+    /// [`Dmp::decode_into_with`] with a local time warp (see [`crate::warp`]): samples at
+    /// `k dt` below the warped duration \(\tau T\,u(1)\), then one at it exactly (no tail). An
+    /// empty warp gives the unwarped decode.
+    pub fn decode_warped_into_with(
+        &self,
+        prim: &Primitive,
+        opts: &DecodeOptions,
+        warp: &TimeWarp,
+        out: &mut Trajectory,
+        scratch: &mut DecodeScratch,
+    ) -> Result<(), Error> {
+        if warp.is_empty() {
+            return self.decode_into_with(
+                prim,
+                &DecodeOptions { tail: 0.0, ..*opts },
+                out,
+                scratch,
+            );
+        }
+        opts.validate()?;
+        warp.validate()?;
+        scratch.init(self, prim, opts.dt, opts.tau)?;
+        let nj = prim.n_joints();
+        out.n_joints = nj;
+        let stretched = DecodeOptions {
+            tau: opts.tau * warp.total(),
+            tail: 0.0,
+            ..*opts
+        };
+        stretched.sample_times_into(prim.duration, &mut out.times);
+        let k = out.times.len();
+        for v in [&mut out.q, &mut out.qd, &mut out.qdd, &mut out.jerk] {
+            v.clear();
+            v.resize(k * nj, 0.0);
+        }
+        for i in 0..k {
+            let r = i * nj..(i + 1) * nj;
+            scratch.sample_warped(
+                self,
+                prim,
+                warp,
                 out.times[i],
                 SampleMut {
                     q: &mut out.q[r.clone()],

@@ -58,6 +58,23 @@ pub enum Error {
         /// Previous time (s).
         last: f64,
     },
+    /// A time-warp segment is malformed.
+    #[error(
+        "time-warp segment {index}: start {start}, end {end}, ramp {ramp}, height {height} \
+         (need finite values, end >= start, ramp > 0, height >= 0)"
+    )]
+    BadWarpSegment {
+        /// Index of the segment.
+        index: usize,
+        /// Its plateau start.
+        start: f64,
+        /// Its plateau end.
+        end: f64,
+        /// Its ramp width.
+        ramp: f64,
+        /// Its height.
+        height: f64,
+    },
     /// A duration, time step or time scaling is not strictly positive and finite.
     #[error("{what} must be positive and finite, got {value}")]
     NotPositive {

@@ -357,6 +357,7 @@ mod model;
 pub mod profiles;
 mod settings;
 mod types;
+pub mod warp;
 
 pub use decode::{DecodeOptions, DecodeScratch, Decoder, SampleMut};
 pub use encode::{EndCorrection, EndState};
@@ -365,3 +366,4 @@ pub use limits::{CorrectionMetric, LimitCorrection, LimitScratch, NodeBound, Pat
 pub use model::Dmp;
 pub use settings::{Centres, FitMethod, FitSettings, Phase, RowScale, Settings, TimeScale};
 pub use types::{Demo, Primitive, Trajectory, Weights};
+pub use warp::{TimeWarp, WarpSegment};

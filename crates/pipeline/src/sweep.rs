@@ -17,7 +17,9 @@ use crate::error::{Context, PipelineError, Result, bail};
 use crate::eval::{Row, plan_references, references, row_of, test_queries};
 use crate::progress::Progress;
 use crate::scenario::Loaded;
-use crate::{HyperparameterChoice, TrainReport, TrainSettings, open_with_robot, train};
+use crate::{
+    HyperparameterChoice, OutputCompression, TrainReport, TrainSettings, open_with_robot, train,
+};
 use serde::{Deserialize, Serialize};
 use std::path::PathBuf;
 use std::time::Instant;
@@ -53,6 +55,11 @@ pub struct SweepConfig {
     pub hyper_subset: usize,
     /// Inducing points of the per-model hyperparameter fit.
     pub hyper_inducing: usize,
+    /// DMP³ basis functions per joint (None: tomp-dmp3's default); use the full model's.
+    pub basis: Option<usize>,
+    /// At most this many principal components of the weights (None: the tolerance decides);
+    /// use the full model's.
+    pub components: Option<usize>,
 }
 
 /// One trained and evaluated model of the sweep.
@@ -107,6 +114,14 @@ fn settings_for(n: usize, a: &SweepConfig, fixed: Option<&Hyperparameters>) -> T
         num_inducing: a.inducing.min(n),
         ..TrainSettings::default()
     };
+    if let Some(m) = a.basis {
+        s.dmp.n_basis = m;
+    }
+    if let (Some(k), OutputCompression::Pca { max_components, .. }) =
+        (a.components, &mut s.compression)
+    {
+        *max_components = Some(k);
+    }
     if let Some(h) = fixed {
         s.hyper = HyperparameterChoice::Fixed(h.clone());
     } else if let HyperparameterChoice::Optimize {

@@ -255,6 +255,8 @@ impl Planner {
     ) {
         self.hand_over(s, out);
         out.time_scaling = scale;
+        out.time_warp.segments.clear();
+        out.time_warp.segments.extend_from_slice(&s.warp.segments);
         out.duration = out.trajectory.duration();
         out.peak_torque_utilization = peak;
         out.peak_torque_joint = joint;

@@ -253,6 +253,7 @@ impl Planner {
                 joint: self.end_state_joint(s, input),
             });
         }
+        s.warp.clear();
         self.accept(s, out, scale, (peak, joint, vpeak), (pe, ve));
         out.source = Source::Optimal;
         out.fallback_reason = Some(reason);

@@ -105,6 +105,11 @@ pub struct PlanOutput {
     /// Time-scaling factor tau applied (1: as predicted; > 1 prolonged; < 1 sped up, only with
     /// [`TimeScaling::ToLimit`]).
     pub time_scaling: f64,
+    /// The local slow-down applied before the uniform `time_scaling` (empty: none): the
+    /// trajectory is the primitive decoded with this warp at time scaling `time_scaling`
+    /// (`tomp_dmp3::Dmp::decode_warped_into_with`), so its duration is
+    /// `predicted_duration * time_scaling * time_warp.total()`.
+    pub time_warp: tomp_dmp3::TimeWarp,
     /// max over samples and joints of |tau_j| / tau_max_j (1 = at the limit).
     pub peak_torque_utilization: f64,
     /// Joint of the peak torque utilisation.

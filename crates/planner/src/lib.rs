@@ -55,8 +55,15 @@
 //! 5. **Torque check**: full RNEA (tomp-dynamics, payload \(\mu\) as a point mass at the model's
 //!    payload centre of mass, exact-sign Coulomb plus viscous friction) at every sample:
 //!    utilisation \(u = \max_{k,j} |\tau_{kj}|/\tau_{j}^{max}\).
-//! 6. **Time scaling** if \(u > 1 + \text{margin}\) (default margin 5%) or a velocity limit is
-//!    exceeded: slowing by \(s\) gives exactly
+//! 6. **Local slow-down** ([`PlanSettings::slowdown_ramp`], `slowdown.rs`) if
+//!    \(u > 1 + \text{margin}\) or a velocity limit is exceeded: the time is stretched only
+//!    around the offending samples (dmp3's [`tomp_dmp3::TimeWarp`]: \(t(s) = \theta\int_0^s w\),
+//!    a plateau \(w = \) the factor each cluster of samples needs, from the exact split below,
+//!    with \(C^2\) ramps), re-decoded and re-checked with full RNEA, at most three passes. A
+//!    time-optimal motion is torque-limited in its speed-up and slow-down and often
+//!    speed-limited in between, so a peak in one phase no longer slows the others.
+//!    **Uniform time scaling** if that is not enough (the warp is dropped): slowing by \(s\)
+//!    gives exactly
 //!    \(\tau_k(s) = a_k/s^2 + g_k + \tau_f(\dot q_k/s)\) with \(a_k = M\ddot q_k + C\dot q_k\)
 //!    ([`scaling`]), so the smallest admissible \(s\) needs one RNEA per sample; the trajectory is
 //!    then re-decoded at \(\tau = s\) and checked **again** with full RNEA at every new sample
@@ -117,6 +124,7 @@ mod model;
 mod planner;
 pub mod scaling;
 mod settings;
+mod slowdown;
 mod trajectory;
 
 pub use error::PlanError;

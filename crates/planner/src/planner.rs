@@ -10,10 +10,14 @@ use crate::trajectory::Trajectory;
 use std::path::Path;
 use std::time::Instant;
 use tomp_dmp3::{
-    CorrectionMetric, DecodeOptions, Dmp, LimitScratch, NodeBound, PathLimits, Primitive, Weights,
+    CorrectionMetric, DecodeOptions, Dmp, LimitScratch, NodeBound, PathLimits, Primitive, TimeWarp,
+    Weights,
 };
 use tomp_dynamics::{Data, Friction, Model};
 use tomp_sgpr::PredictScratch;
+
+/// A full check's (peak torque utilisation, its joint, peak velocity utilisation).
+type Check = (f64, usize, f64);
 
 /// Per-thread workspace of [`Planner::plan_into`]; made by [`Planner::scratch`].
 #[derive(Clone, Debug)]
@@ -46,6 +50,10 @@ pub struct PlanScratch {
     pub(crate) fine_qdd: Vec<f64>,
     /// The fallback's optimal-planner workspace (made on first use).
     pub(crate) fallback: crate::fallback::FallbackScratch,
+    /// The local slow-down of the current decode (empty: none).
+    pub(crate) warp: TimeWarp,
+    /// Segments one pass of the local slow-down is adding.
+    pub(crate) pending: Vec<tomp_dmp3::WarpSegment>,
 }
 
 /// The learned planner: one per model, shared by any number of threads (it is `Sync`), each
@@ -207,6 +215,8 @@ impl Planner {
             fine_qd: vec![0.0; d],
             fine_qdd: vec![0.0; d],
             fallback: crate::fallback::FallbackScratch::default(),
+            warp: TimeWarp::with_capacity(WARP_CAPACITY),
+            pending: Vec::with_capacity(crate::slowdown::MAX_CLUSTERS + 1),
             dec: tomp_dmp3::Trajectory {
                 n_joints: d,
                 times: reserve(cap),
@@ -246,6 +256,7 @@ impl Planner {
             predicted_duration: f64::NAN,
             duration: f64::NAN,
             time_scaling: 1.0,
+            time_warp: TimeWarp::with_capacity(WARP_CAPACITY),
             peak_torque_utilization: f64::NAN,
             peak_torque_joint: 0,
             peak_velocity_utilization: f64::NAN,
@@ -297,8 +308,81 @@ impl Planner {
             tail: 0.0,
         };
         self.dmp
-            .decode_into_with(prim, &opts, &mut s.dec, &mut s.dec_scratch)?;
+            .decode_warped_into_with(prim, &opts, &s.warp, &mut s.dec, &mut s.dec_scratch)?;
         Ok(())
+    }
+
+    /// The smallest uniform factor in `[s_min, s_max]` that brings the decode in `s.dec` (at
+    /// factor 1, warped by `s.warp`) within `goal` torque and the speed limits, decoded and
+    /// checked with full RNEA: `Ok(Ok((factor, check)))`, `Ok(Err(Infeasible))` when none does.
+    #[allow(clippy::too_many_arguments)]
+    fn uniform_scaling(
+        &self,
+        s: &mut PlanScratch,
+        out: &mut PlanOutput,
+        goal: f64,
+        allowed: f64,
+        (s_min, s_max): (f64, f64),
+        joint: usize,
+    ) -> Result<Result<(f64, Check), PlanError>, PlanError> {
+        let st = &self.settings;
+        let mut check = (f64::INFINITY, joint, f64::INFINITY);
+        // Exact split of the torque by time-scaling class, then the smallest factor.
+        {
+            let PlanScratch {
+                split,
+                rigid,
+                data,
+                dec,
+                ..
+            } = s;
+            split.compute(rigid, data, &dec.q, &dec.qd, &dec.qdd);
+        }
+        let found = s.split.min_scale_in(
+            &s.full,
+            &self.tau_max,
+            &self.qd_max,
+            goal,
+            s_min,
+            s_max,
+            st.scaling_tolerance,
+        );
+        let Some(mut f) = found else {
+            let u = s.split.peak_utilization(&s.full, &self.tau_max, s_max);
+            return Ok(Err(PlanError::Infeasible {
+                utilization: u,
+                joint,
+                scale: s_max,
+                allowed,
+                max_scale: st.max_time_scaling,
+            }));
+        };
+        // Re-decode at the chosen factor and check again with full RNEA at every sample
+        // (the new samples fall between the old ones); raise the factor slightly if needed.
+        let mut ok = false;
+        for _ in 0..20 {
+            self.decode(&out.primitive, f, s)?;
+            check = self.full_check(s, &mut out.trajectory.tau);
+            let (peak, _, vpeak) = check;
+            if peak <= allowed && vpeak <= 1.0 {
+                ok = true;
+                break;
+            }
+            if f >= s_max {
+                break;
+            }
+            f = (f * (1.0 + 2.0 * st.scaling_tolerance).max(1.002)).min(s_max);
+        }
+        if !ok {
+            return Ok(Err(PlanError::Infeasible {
+                utilization: check.0,
+                joint: check.1,
+                scale: f,
+                allowed,
+                max_scale: st.max_time_scaling,
+            }));
+        }
+        Ok(Ok((f, check)))
     }
 
     /// Plans into caller-owned buffers. With a scratch from [`Planner::scratch`] and an output
@@ -335,6 +419,7 @@ impl Planner {
         out.primitive.duration = f64::NAN; // no prediction yet (the fallback's warm start)
         out.warnings = Warnings::default();
         out.duration_std = None;
+        out.time_warp.segments.clear();
         let payload = self.payload_of(input)?;
         s.full.set_payload(&payload)?;
         s.rigid.set_payload(&payload)?;
@@ -370,6 +455,7 @@ impl Planner {
         let d = self.model.dof;
         let din = 2 * d + 1;
         let st = &self.settings;
+        s.warp.clear();
         s.x[..d].copy_from_slice(&input.q_start);
         s.x[d..2 * d].copy_from_slice(&input.q_goal);
         s.x[2 * d] = input.payload;
@@ -560,65 +646,38 @@ impl Planner {
         }
         let off_target = st.time_scaling == TimeScaling::ToLimit
             && (peak > goal || peak < goal * (1.0 - 2.0 * st.scaling_tolerance));
-        if peak > allowed || vpeak > 1.0 || off_target {
-            // Exact split of the torque by time-scaling class, then the smallest factor.
-            {
-                let PlanScratch {
-                    split,
-                    rigid,
-                    data,
-                    dec,
-                    ..
-                } = s;
-                split.compute(rigid, data, &dec.q, &dec.qd, &dec.qdd);
-            }
-            let found = s.split.min_scale_in(
-                &s.full,
-                &self.tau_max,
-                &self.qd_max,
-                goal,
-                s_min,
-                st.max_time_scaling,
-                st.scaling_tolerance,
-            );
-            let Some(mut f) = found else {
-                let u = s
-                    .split
-                    .peak_utilization(&s.full, &self.tau_max, st.max_time_scaling);
-                return Err(PlanError::Infeasible {
-                    utilization: u,
-                    joint,
-                    scale: st.max_time_scaling,
-                    allowed,
-                    max_scale: st.max_time_scaling,
-                });
-            };
-            // Re-decode at the chosen factor and check again with full RNEA at every sample
-            // (the new samples fall between the old ones); raise the factor slightly if needed.
-            let mut ok = false;
-            for _ in 0..20 {
-                self.decode(&out.primitive, f, s)?;
-                (peak, joint, vpeak) = self.full_check(s, &mut out.trajectory.tau);
-                if peak <= allowed && vpeak <= 1.0 {
-                    ok = true;
-                    break;
-                }
-                if f >= st.max_time_scaling {
-                    break;
-                }
-                f = (f * (1.0 + 2.0 * st.scaling_tolerance).max(1.002)).min(st.max_time_scaling);
-            }
-            if !ok {
-                return Err(PlanError::Infeasible {
-                    utilization: peak,
-                    joint,
-                    scale: f,
-                    allowed,
-                    max_scale: st.max_time_scaling,
-                });
-            }
-            scale = f;
+        if (peak > allowed || vpeak > 1.0)
+            && st.time_scaling == TimeScaling::Prolong
+            && st.slowdown_ramp > 0.0
+        {
+            // What is still over is left to the uniform scaling of the warped decode (measured
+            // on the UR5e cell: 2.02 % mean sub-optimality against 2.13 % when the warp is
+            // dropped first, and fewer decodes).
+            (peak, joint, vpeak) =
+                self.local_slowdown(s, &out.primitive, allowed, &mut out.trajectory.tau)?;
         }
+        if peak > allowed || vpeak > 1.0 || off_target {
+            loop {
+                // The warp and the uniform factor together stay within `max_time_scaling` (the
+                // warp alone does, see `local_slowdown`).
+                let s_max = st.max_time_scaling / s.warp.total();
+                match self.uniform_scaling(s, out, goal, allowed, (s_min, s_max), joint)? {
+                    Ok((f, check)) => {
+                        scale = f;
+                        (peak, joint, vpeak) = check;
+                        break;
+                    }
+                    Err(_) if !s.warp.segments.is_empty() => {
+                        // No admissible factor on top of the warp: the uniform rule alone.
+                        s.warp.clear();
+                        self.decode(&out.primitive, 1.0, s)?;
+                        joint = self.full_check(s, &mut out.trajectory.tau).1;
+                    }
+                    Err(e) => return Err(e),
+                }
+            }
+        }
+        let s_max = st.max_time_scaling / s.warp.total();
 
         // The check between the samples at the check rate; a peak there raises the scaling.
         let mut fine = self.between_samples_check(s);
@@ -626,11 +685,10 @@ impl Planner {
             if fine.peak <= allowed && fine.vpeak <= 1.0 {
                 break;
             }
-            if scale >= st.max_time_scaling {
+            if scale >= s_max {
                 break;
             }
-            scale =
-                (scale * (1.0 + 2.0 * st.scaling_tolerance).max(1.002)).min(st.max_time_scaling);
+            scale = (scale * (1.0 + 2.0 * st.scaling_tolerance).max(1.002)).min(s_max);
             self.decode(&out.primitive, scale, s)?;
             (peak, joint, vpeak) = self.full_check(s, &mut out.trajectory.tau);
             fine = self.between_samples_check(s);

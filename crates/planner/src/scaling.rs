@@ -70,10 +70,21 @@ impl TorqueSplit {
     /// Largest `|tau_j(s)| / limit_j` over samples and joints, friction from `model` (its own
     /// friction mode), for time-scaling factor `s`.
     pub fn peak_utilization(&mut self, model: &Model, limits: &[f64], s: f64) -> f64 {
+        self.peak_utilization_in(0..self.samples, model, limits, s)
+    }
+
+    /// [`TorqueSplit::peak_utilization`] over the samples in `range` only.
+    fn peak_utilization_in(
+        &mut self,
+        range: std::ops::Range<usize>,
+        model: &Model,
+        limits: &[f64],
+        s: f64,
+    ) -> f64 {
         let n = self.nv;
         let inv2 = 1.0 / (s * s);
         let mut peak: f64 = 0.0;
-        for k in 0..self.samples {
+        for k in range {
             let r = k * n..(k + 1) * n;
             for (d, v) in self.qd_buf.iter_mut().zip(&self.velocity[r.clone()]) {
                 *d = v / s;
@@ -90,12 +101,44 @@ impl TorqueSplit {
 
     /// Largest `|qd_j| / vmax_j` at `s = 1`.
     pub fn peak_velocity_utilization(&self, vmax: &[f64]) -> f64 {
+        self.peak_velocity_in(0..self.samples, vmax)
+    }
+
+    fn peak_velocity_in(&self, range: std::ops::Range<usize>, vmax: &[f64]) -> f64 {
         let n = self.nv;
         let mut peak: f64 = 0.0;
-        for (i, v) in self.velocity.iter().enumerate() {
+        for (i, v) in self.velocity[range.start * n..range.end * n]
+            .iter()
+            .enumerate()
+        {
             peak = peak.max(v.abs() / vmax[i % n]);
         }
         peak
+    }
+
+    /// Number of samples in the split.
+    pub fn len(&self) -> usize {
+        self.samples
+    }
+
+    /// True when the split holds no samples.
+    pub fn is_empty(&self) -> bool {
+        self.samples == 0
+    }
+
+    /// [`TorqueSplit::min_scale`] for sample `k` alone: the slow-down that sample needs.
+    #[allow(clippy::too_many_arguments)]
+    pub fn min_scale_at(
+        &mut self,
+        k: usize,
+        model: &Model,
+        limits: &[f64],
+        vmax: &[f64],
+        allowed: f64,
+        s_max: f64,
+        tol: f64,
+    ) -> Option<f64> {
+        self.min_scale_over(k..k + 1, model, limits, vmax, allowed, 1.0, s_max, tol)
     }
 
     /// Smallest `s` in `[1, s_max]` (to relative tolerance `tol`) with peak torque utilisation
@@ -131,9 +174,33 @@ impl TorqueSplit {
         s_max: f64,
         tol: f64,
     ) -> Option<f64> {
-        let s_vel = self.peak_velocity_utilization(vmax);
+        self.min_scale_over(
+            0..self.samples,
+            model,
+            limits,
+            vmax,
+            allowed,
+            s_min,
+            s_max,
+            tol,
+        )
+    }
+
+    #[allow(clippy::too_many_arguments)]
+    fn min_scale_over(
+        &mut self,
+        range: std::ops::Range<usize>,
+        model: &Model,
+        limits: &[f64],
+        vmax: &[f64],
+        allowed: f64,
+        s_min: f64,
+        s_max: f64,
+        tol: f64,
+    ) -> Option<f64> {
+        let s_vel = self.peak_velocity_in(range.clone(), vmax);
         let ok = |this: &mut Self, s: f64| {
-            s >= s_vel && this.peak_utilization(model, limits, s) <= allowed
+            s >= s_vel && this.peak_utilization_in(range.clone(), model, limits, s) <= allowed
         };
         let mut lo = s_min;
         let mut hi = s_vel.max(s_min);

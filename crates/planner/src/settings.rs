@@ -84,6 +84,13 @@ pub struct PlanSettings {
     /// checked with the f64 dynamics either way. Default `true`.
     #[serde(default = "yes")]
     pub single_precision_weights: bool,
+    /// Ramp duration (s, >= 0; 0 disables) of the local slow-down: with [`TimeScaling::Prolong`],
+    /// a plan still over the torque or speed limits after the corrections is first slowed
+    /// down only where it is over (a stretch of the time that rises and falls over this many
+    /// seconds on each side, see `tomp_dmp3::warp`), and uniformly only if that is not enough.
+    /// Default 0.05.
+    #[serde(default = "slowdown_ramp")]
+    pub slowdown_ramp: f64,
     /// What the time scaling aims for. Default [`TimeScaling::Prolong`] (the paper's rule).
     #[serde(default)]
     pub time_scaling: TimeScaling,
@@ -173,8 +180,16 @@ fn max_torque_correction() -> f64 {
     0.5
 }
 
+fn slowdown_ramp() -> f64 {
+    0.05
+}
+
 /// The torque correction aims this far (utilisation) under the time-scaling goal.
 pub(crate) const TORQUE_GUARD: f64 = 0.01;
+
+/// Segments a plan's local slow-down may hold (passes times clusters per pass, plus one per pass).
+pub(crate) const WARP_CAPACITY: usize =
+    crate::slowdown::SLOWDOWN_PASSES * (crate::slowdown::MAX_CLUSTERS + 1);
 
 /// Passes of the torque correction.
 pub(crate) const TORQUE_PASSES: usize = 2;
@@ -221,6 +236,7 @@ impl Default for PlanSettings {
             max_limit_correction: 0.2,
             max_speed_correction: 0.15,
             max_torque_correction: 0.5,
+            slowdown_ramp: 0.05,
             single_precision_weights: true,
             time_scaling: TimeScaling::Prolong,
             target_utilization: 1.0,
@@ -272,6 +288,9 @@ impl PlanSettings {
         }
         if !(self.max_torque_correction.is_finite() && self.max_torque_correction >= 0.0) {
             return bad("max_torque_correction", "must be finite and >= 0");
+        }
+        if !(self.slowdown_ramp.is_finite() && self.slowdown_ramp >= 0.0) {
+            return bad("slowdown_ramp", "must be finite and >= 0");
         }
         if !(self.min_time_scaling > 0.0 && self.min_time_scaling <= 1.0) {
             return bad("min_time_scaling", "must be in (0, 1]");

@@ -139,7 +139,9 @@ fn every_planned_trajectory_is_within_the_margin_and_ends_at_rest() {
         if loose.peak_torque_utilization > 1.0 {
             tight += 1;
             // Brought within by the torque correction (weights), the time scaling, or both.
-            assert!(out.time_scaling > 1.0 || out.torque_correction > 1.0);
+            assert!(
+                out.time_scaling > 1.0 || !out.time_warp.is_empty() || out.torque_correction > 1.0
+            );
         }
     }
     eprintln!("prolonged at 5%: {prolonged}/40, needed prolonging at 0%: {tight}/40");
@@ -149,9 +151,15 @@ fn every_planned_trajectory_is_within_the_margin_and_ends_at_rest() {
 fn scaling_to_the_limit_gives_back_the_backoff_and_stays_within_the_margin() {
     // The stand-in ground truth is 3 % under the limits, so most predictions peak below 1: the
     // ToLimit rule speeds them up to the target, never past the margin, and is never slower than
-    // the paper's rule when the target is the margin itself.
+    // the paper's rule (uniform prolonging) when the target is the margin itself.
     let model = standin();
-    let prolong = Planner::from_trained(model.clone()).unwrap();
+    let prolong = Planner::from_trained(model.clone())
+        .unwrap()
+        .with_settings(PlanSettings {
+            slowdown_ramp: 0.0,
+            ..PlanSettings::default()
+        })
+        .unwrap();
     let to_limit = |target: f64| {
         Planner::from_trained(model.clone())
             .unwrap()
@@ -466,4 +474,50 @@ fn fewer_components_drop_exactly_their_share_of_the_weights() {
             "{e}"
         );
     }
+}
+
+#[test]
+fn the_local_slow_down_is_checked_and_beats_the_uniform_one() {
+    // A zero margin (and no torque correction) makes stand-in predictions too fast somewhere;
+    // slowing down only there
+    // (the warp) must give plans that pass the same independent checks as the uniform rule and
+    // are no longer than it on average.
+    let model = standin();
+    let with = |ramp: f64| {
+        Planner::from_trained(model.clone())
+            .unwrap()
+            .with_settings(PlanSettings {
+                torque_margin: 0.0,
+                max_torque_correction: 0.0,
+                slowdown_ramp: ramp,
+                ..PlanSettings::default()
+            })
+            .unwrap()
+    };
+    let (local, uniform) = (with(0.05), with(0.0));
+    let (mut warped, mut saved, mut slowed) = (0, 0.0, 0);
+    for q in &queries(60, 21) {
+        let a = local.plan(q).unwrap();
+        let b = uniform.plan(q).unwrap();
+        check_trajectory(q, &a, 1.0);
+        check_trajectory(q, &b, 1.0);
+        assert!(b.time_warp.is_empty());
+        if !a.time_warp.is_empty() {
+            warped += 1;
+            assert!(a.time_warp.total() > 1.0);
+        }
+        if b.time_scaling > 1.0 {
+            slowed += 1;
+            saved += (b.duration - a.duration) / b.duration;
+        }
+    }
+    eprintln!(
+        "warped {warped}, uniformly slowed {slowed}, mean saving {:.4}",
+        saved / slowed.max(1) as f64
+    );
+    assert!(warped > 0 && slowed > 0);
+    assert!(
+        saved > 0.0,
+        "the local slow-down was longer on average: {saved}"
+    );
 }

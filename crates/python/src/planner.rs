@@ -490,7 +490,8 @@ impl Planner {
     }
 
     /// The DMP³ settings of the model (a dict for `tomp.dmp3.Dmp(settings)`): decoding
-    /// `PlanOutput.primitive` with them at `dt` and `tau = time_scaling` gives the trajectory.
+    /// `PlanOutput.primitive` with them at `dt` and `tau = time_scaling` gives the trajectory
+    /// when `PlanOutput.local_slowdown` is 1 (no local slow-down).
     #[getter]
     fn dmp_settings<'py>(&self, py: Python<'py>) -> PyResult<Bound<'py, PyAny>> {
         settings_dict(py, &self.inner.model().dmp)
@@ -534,7 +535,7 @@ impl PlanOutput {
         self.trajectory.clone_ref(py)
     }
 
-    /// Final duration (s) = predicted duration x time scaling.
+    /// Final duration (s) = predicted duration x local slow-down x time scaling.
     #[getter]
     fn duration(&self) -> f64 {
         self.out.duration
@@ -563,10 +564,29 @@ impl PlanOutput {
         self.out.fallback_reason.clone()
     }
 
-    /// Time-scaling factor applied (1: as predicted; > 1: prolonged).
+    /// Uniform time-scaling factor applied (1: as predicted; > 1: prolonged).
     #[getter]
     fn time_scaling(&self) -> f64 {
         self.out.time_scaling
+    }
+
+    /// Duration factor of the local slow-down (1: none): the time stretched only where the
+    /// prediction was over a torque or speed limit.
+    #[getter]
+    fn local_slowdown(&self) -> f64 {
+        self.out.time_warp.total()
+    }
+
+    /// The local slow-down's segments in normalised time, as (start, end, ramp, height)
+    /// tuples: stretch 1 + height on [start, end] with smooth ramps of that width.
+    #[getter]
+    fn slowdown_segments(&self) -> Vec<(f64, f64, f64, f64)> {
+        self.out
+            .time_warp
+            .segments
+            .iter()
+            .map(|g| (g.start, g.end, g.ramp, g.height))
+            .collect()
     }
 
     /// max over samples and joints of |tau_j| / tau_max_j (1 = at the limit).

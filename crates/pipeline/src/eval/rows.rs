@@ -49,12 +49,13 @@ pub(crate) fn rows_of(p: &PlanOutput, d: usize, limits: &[f64]) -> Traj {
 /// The planner with the same settings but accepting any torque: the raw prediction, for
 /// measuring it. It is only slowed down where the prediction exceeds a joint's velocity limit
 /// (time-optimal motions ride those limits, so a raw prediction often crosses one by a
-/// fraction of a percent), never for torque.
+/// fraction of a percent), never for torque; uniformly, as in the paper (no local slow-down).
 pub fn raw_planner(p: &Planner) -> Result<Planner> {
     Ok(
         Planner::from_trained(p.model().clone())?.with_settings(PlanSettings {
             torque_margin: 1e9,
             time_scaling: TimeScaling::Prolong,
+            slowdown_ramp: 0.0,
             fallback: Fallback::Warn,
             ..p.settings().clone()
         })?,

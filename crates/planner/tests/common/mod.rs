@@ -140,8 +140,11 @@ pub fn check_scaled(
     assert!((tr.duration() - out.duration).abs() < 1e-12);
     if out.source == tomp_planner::Source::Learned {
         assert!(
-            (out.duration - out.predicted_duration.max(out.primitive.duration) * out.time_scaling)
-                .abs()
+            (out.duration
+                - out.predicted_duration.max(out.primitive.duration)
+                    * out.time_scaling
+                    * out.time_warp.total())
+            .abs()
                 < 1e-9
         );
     }
