@@ -4,14 +4,15 @@
 //! Criterion's benches report means of a cycle of queries; a controller cares about the tail.
 //!
 //! ```text
-//! cargo run --release -p tomp-benches --example latency -- MODEL EVAL_JSON [COUNT] [REPS] [K]
+//! cargo run --release -p tomp-benches --example latency -- MODEL EVAL_JSON [COUNT] [REPS] [K] [RAMP]
 //! ```
 //!
 //! `EVAL_JSON` is `tomp eval --json`'s output (its `queries[].x` are the test queries: start,
 //! goal, payload mass); `COUNT` (default all) takes the first ones, `REPS` (default 3) repeats
 //! the whole list, `K` keeps only the model's first `K` principal-component scores
-//! ([`tomp_planner::TrainedModel::keep_components`]). Prints one JSON object: all calls, then the
-//! learned plans and the optimal fallback's separately.
+//! ([`tomp_planner::TrainedModel::keep_components`]; `-` keeps them all), `RAMP` sets
+//! [`tomp_planner::PlanSettings::slowdown_ramp`] (0: uniform time scaling only). Prints one JSON
+//! object: all calls, then the learned plans and the optimal fallback's separately.
 
 use std::time::Instant;
 use tomp_planner::clock::thread_cpu_time;
@@ -24,17 +25,29 @@ fn quantile(sorted: &[f64], q: f64) -> f64 {
 fn main() -> Result<(), Box<dyn std::error::Error>> {
     let args: Vec<String> = std::env::args().skip(1).collect();
     let [model, queries, rest @ ..] = &args[..] else {
-        return Err("usage: latency MODEL EVAL_JSON [COUNT] [REPS] [K]".into());
+        return Err("usage: latency MODEL EVAL_JSON [COUNT] [REPS] [K] [RAMP]".into());
     };
     let count: Option<usize> = rest.first().map(|s| s.parse()).transpose()?;
     let reps: usize = rest.get(1).map(|s| s.parse()).transpose()?.unwrap_or(3);
-    let components: Option<usize> = rest.get(2).map(|s| s.parse()).transpose()?;
+    let components: Option<usize> = rest
+        .get(2)
+        .filter(|s| s.as_str() != "-")
+        .map(|s| s.parse())
+        .transpose()?;
+    let ramp: Option<f64> = rest.get(3).map(|s| s.parse()).transpose()?;
     let (_, mut trained) = tomp_planner::TrainedModel::load(model)?;
     if let Some(k) = components {
         let rms = trained.keep_components(k)?;
         eprintln!("kept {k} components (added RMS reconstruction error {rms:.2e} weight std)");
     }
-    let planner = Planner::from_trained(trained)?;
+    let mut planner = Planner::from_trained(trained)?;
+    if let Some(r) = ramp {
+        let settings = tomp_planner::PlanSettings {
+            slowdown_ramp: r,
+            ..planner.settings().clone()
+        };
+        planner = planner.with_settings(settings)?;
+    }
     let d = planner.robot().nv;
     let doc: serde_json::Value = serde_json::from_str(&std::fs::read_to_string(queries)?)?;
     let list = doc["queries"]
@@ -67,6 +80,7 @@ fn main() -> Result<(), Box<dyn std::error::Error>> {
     let (mut cpu, mut wall) = (Vec::new(), Vec::new());
     // Thread CPU of the learned plans alone, and of the optimal fallback's.
     let (mut learned_cpu, mut fallback_cpu) = (Vec::new(), Vec::new());
+    let mut warped = 0usize;
     let (mut speed, mut limit, mut torque, mut scaled, mut optimal, mut errors) =
         (0, 0, 0, 0, 0, 0);
     for rep in 0..reps {
@@ -91,6 +105,7 @@ fn main() -> Result<(), Box<dyn std::error::Error>> {
                     limit += usize::from(out.limit_correction > 0.0);
                     torque += usize::from(out.torque_correction > 0.0);
                     scaled += usize::from(out.time_scaling > 1.0);
+                    warped += usize::from(!out.time_warp.is_empty());
                     optimal += usize::from(out.source == Source::Optimal);
                 }
             }
@@ -122,6 +137,7 @@ fn main() -> Result<(), Box<dyn std::error::Error>> {
         "limit_correction": limit,
         "torque_correction": torque,
         "time_scaled": scaled,
+        "locally_slowed": warped,
         "optimal_fallback": optimal,
         "errors": errors,
     });

@@ -29,7 +29,16 @@ fn with_speed_limits(urdf: &str, v: &[f64]) -> String {
 #[test]
 fn a_speed_overshoot_is_corrected_instead_of_prolonging_the_motion() {
     let (model, _) = common::trained();
-    let free = Planner::from_trained(model.clone()).unwrap();
+    // The weight corrections against the uniform time scaling they replace (the local
+    // slow-down, which would take some of the overshoot too, is off in this file).
+    let uniform = || PlanSettings {
+        slowdown_ramp: 0.0,
+        ..Default::default()
+    };
+    let free = Planner::from_trained(model.clone())
+        .unwrap()
+        .with_settings(uniform())
+        .unwrap();
     let mut checked = 0;
     for q in common::queries(12, 5) {
         let Ok(p) = free.plan(&q) else { continue };
@@ -49,12 +58,15 @@ fn a_speed_overshoot_is_corrected_instead_of_prolonging_the_motion() {
         let limits: Vec<f64> = peak.iter().map(|v| (v / 1.04).max(0.05)).collect();
         let mut tight = model.clone();
         tight.robot.urdf = with_speed_limits(&tight.robot.urdf, &limits);
-        let corrected = Planner::from_trained(tight.clone()).unwrap();
+        let corrected = Planner::from_trained(tight.clone())
+            .unwrap()
+            .with_settings(uniform())
+            .unwrap();
         let slowed = Planner::from_trained(tight)
             .unwrap()
             .with_settings(PlanSettings {
                 max_speed_correction: 0.0,
-                ..Default::default()
+                ..uniform()
             })
             .unwrap();
         let (a, b) = (corrected.plan(&q).unwrap(), slowed.plan(&q).unwrap());
@@ -96,10 +108,12 @@ fn a_speed_overshoot_is_corrected_instead_of_prolonging_the_motion() {
 #[test]
 fn a_torque_spike_is_corrected_before_the_motion_is_prolonged() {
     let (model, _) = common::trained();
-    // A tight margin so that the stand-in motions are over their torque goal.
+    // A tight margin so that the stand-in motions are over their torque goal; against the
+    // uniform time scaling (no local slow-down).
     let settings = |max_torque_correction: f64| PlanSettings {
         torque_margin: 0.0,
         max_torque_correction,
+        slowdown_ramp: 0.0,
         ..Default::default()
     };
     let corrected = Planner::from_trained(model.clone())
