@@ -95,7 +95,8 @@ pub struct PlanOutput {
     pub fallback_reason: Option<String>,
     /// The trajectory at the control rate, torques included.
     pub trajectory: Trajectory,
-    /// The end-state-corrected primitive the trajectory decodes (at `time_scaling`); with
+    /// The end-state-corrected primitive the trajectory decodes (with `time_warp`, at
+    /// `time_scaling`); with
     /// [`Source::Optimal`] the prediction that warm-started the optimal planner.
     pub primitive: Primitive,
     /// Duration predicted by the GP (s).

@@ -397,8 +397,10 @@ impl Planner {
     /// state kept), re-decode -> full RNEA at every sample -> torque slightly over the goal:
     /// linearised acceleration bounds met by the same correction, re-decode and full RNEA
     /// (twice at most) -> if the
-    /// torque (beyond the margin) or a velocity limit is violated: smallest time scaling from
-    /// the exact torque split, re-decode at that scaling and full RNEA again -> the check between
+    /// torque (beyond the margin) or a velocity limit is violated: the local slow-down (a time
+    /// warp around the offending samples, re-decoded and checked with full RNEA, three passes at
+    /// most; [`PlanSettings::slowdown_ramp`]), then if still needed the smallest uniform time
+    /// scaling from the exact torque split, re-decode at that scaling and full RNEA again -> the check between
     /// the samples at [`PlanSettings::check_rate_hz`] (raising the scaling if a peak shows up
     /// there) -> position-limit and end-state checks. Before all that, a request whose start is
     /// its goal is one sample at rest, and joints whose start is their goal are held still

@@ -99,13 +99,29 @@ def test_plan_output_shapes_and_at_time(planner, queries):
     assert planner.settings["check_rate_hz"] == 1000.0
 
 
-def test_primitive_decodes_to_the_trajectory_with_tomp_dmp3(planner, queries):
-    out = planner.plan(*split(queries[2]))
-    dec = tomp.dmp3.decode(
-        out.primitive, dt=planner.dt, tau=out.time_scaling, settings=planner.dmp_settings
-    )
-    assert np.array_equal(dec.times, out.trajectory.times)
-    np.testing.assert_allclose(dec.q, out.trajectory.q, rtol=0, atol=1e-12)
+def test_primitive_decodes_to_the_trajectory_with_tomp_dmp3(model_path, queries):
+    # Uniform time scaling only: the trajectory is then the primitive decoded at that factor
+    # (a local slow-down warps the time, which tomp.dmp3.decode does not take).
+    uniform = tomp.Planner.load(model_path, settings={"slowdown_ramp": 0.0})
+    for x in queries[:20]:
+        out = uniform.plan(*split(x))
+        assert out.local_slowdown == 1.0 and out.slowdown_segments == []
+        dec = tomp.dmp3.decode(
+            out.primitive, dt=uniform.dt, tau=out.time_scaling, settings=uniform.dmp_settings
+        )
+        assert np.array_equal(dec.times, out.trajectory.times)
+        np.testing.assert_allclose(dec.q, out.trajectory.q, rtol=0, atol=1e-12)
+
+
+def test_duration_is_the_prediction_times_the_slow_downs(planner, queries):
+    for x in queries[:40]:
+        out = planner.plan(*split(x))
+        if out.source != "learned":
+            continue
+        assert out.local_slowdown >= 1.0 and out.time_scaling >= 1.0
+        assert (out.local_slowdown > 1.0) == (len(out.slowdown_segments) > 0)
+        expect = out.primitive.duration * out.time_scaling * out.local_slowdown
+        assert abs(out.duration - expect) <= 1e-9
 
 
 def test_bad_inputs_raise_value_error_with_the_rust_message(planner, queries):

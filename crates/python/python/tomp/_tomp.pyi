@@ -278,7 +278,13 @@ class PlanOutput:
         """Why the learned plan was not used (None unless source is "optimal")."""
     @property
     def time_scaling(self) -> float:
-        """Time-scaling factor applied (1: as predicted; > 1: prolonged)."""
+        """Uniform time-scaling factor applied (1: as predicted; > 1: prolonged)."""
+    @property
+    def local_slowdown(self) -> float:
+        """Duration factor of the local slow-down (1: none)."""
+    @property
+    def slowdown_segments(self) -> list[tuple[float, float, float, float]]:
+        """The local slow-down's (start, end, ramp, height) segments in normalised time."""
     @property
     def peak_torque_utilization(self) -> float:
         """max |tau_j| / tau_max_j (1 = at the limit)."""
