@@ -655,8 +655,13 @@ impl Planner {
             // What is still over is left to the uniform scaling of the warped decode (measured
             // on the UR5e cell: 2.02 % mean sub-optimality against 2.13 % when the warp is
             // dropped first, and fewer decodes).
-            (peak, joint, vpeak) =
-                self.local_slowdown(s, &out.primitive, allowed, &mut out.trajectory.tau)?;
+            (peak, joint, vpeak) = self.local_slowdown(
+                s,
+                &out.primitive,
+                allowed,
+                &mut out.trajectory.tau,
+                (peak, joint, vpeak),
+            )?;
         }
         if peak > allowed || vpeak > 1.0 || off_target {
             loop {

@@ -26,7 +26,8 @@ pub(crate) const MAX_CLUSTERS: usize = 8;
 const SLOWDOWN_GUARD: f64 = 0.005;
 
 impl Planner {
-    /// Warps the decode in `s.dec` (of `prim` at time scaling 1) until its torque is within
+    /// Warps the decode in `s.dec` (of `prim` at time scaling 1, whose full check is `check`)
+    /// until its torque is within
     /// `allowed` and its speed within the limits, at most [`SLOWDOWN_PASSES`] passes. Returns
     /// the full check `(peak, joint, vpeak)` of the decode it leaves in `s.dec` (warped by
     /// `s.warp`, which the uniform scaling then keeps).
@@ -36,12 +37,12 @@ impl Planner {
         prim: &Primitive,
         allowed: f64,
         tau: &mut Vec<f64>,
+        mut check: (f64, usize, f64),
     ) -> Result<(f64, usize, f64), PlanError> {
         let st = &self.settings;
         let theta = prim.duration;
         let ramp = (st.slowdown_ramp / theta).max(1e-3);
         let target = allowed - SLOWDOWN_GUARD;
-        let mut check = self.full_check(s, tau);
         for _ in 0..SLOWDOWN_PASSES {
             {
                 let PlanScratch {
