@@ -467,9 +467,22 @@ impl Dmp {
     ) -> Result<(), Error> {
         opts.validate()?;
         scratch.init(self, prim, opts.dt, opts.tau)?;
+        self.sample_all(prim, opts, None, out, scratch)
+    }
+
+    /// Samples at `times.sample_times(T)` into `out` from a `scratch` that `DecodeScratch::init`
+    /// set up, warped by `warp` if given.
+    fn sample_all(
+        &self,
+        prim: &Primitive,
+        times: &DecodeOptions,
+        warp: Option<&TimeWarp>,
+        out: &mut Trajectory,
+        scratch: &mut DecodeScratch,
+    ) -> Result<(), Error> {
         let nj = prim.n_joints();
         out.n_joints = nj;
-        opts.sample_times_into(prim.duration, &mut out.times);
+        times.sample_times_into(prim.duration, &mut out.times);
         let k = out.times.len();
         for v in [&mut out.q, &mut out.qd, &mut out.qdd, &mut out.jerk] {
             v.clear();
@@ -477,17 +490,16 @@ impl Dmp {
         }
         for i in 0..k {
             let r = i * nj..(i + 1) * nj;
-            scratch.sample_at(
-                self,
-                prim,
-                out.times[i],
-                SampleMut {
-                    q: &mut out.q[r.clone()],
-                    qd: &mut out.qd[r.clone()],
-                    qdd: &mut out.qdd[r.clone()],
-                    jerk: &mut out.jerk[r],
-                },
-            )?;
+            let sample = SampleMut {
+                q: &mut out.q[r.clone()],
+                qd: &mut out.qd[r.clone()],
+                qdd: &mut out.qdd[r.clone()],
+                jerk: &mut out.jerk[r],
+            };
+            match warp {
+                Some(w) => scratch.sample_warped(self, prim, w, out.times[i], sample)?,
+                None => scratch.sample_at(self, prim, out.times[i], sample)?,
+            }
         }
         Ok(())
     }
@@ -516,34 +528,11 @@ impl Dmp {
         opts.validate()?;
         warp.validate()?;
         scratch.init(self, prim, opts.dt, opts.tau)?;
-        let nj = prim.n_joints();
-        out.n_joints = nj;
         let stretched = DecodeOptions {
             tau: opts.tau * warp.total(),
             tail: 0.0,
             ..*opts
         };
-        stretched.sample_times_into(prim.duration, &mut out.times);
-        let k = out.times.len();
-        for v in [&mut out.q, &mut out.qd, &mut out.qdd, &mut out.jerk] {
-            v.clear();
-            v.resize(k * nj, 0.0);
-        }
-        for i in 0..k {
-            let r = i * nj..(i + 1) * nj;
-            scratch.sample_warped(
-                self,
-                prim,
-                warp,
-                out.times[i],
-                SampleMut {
-                    q: &mut out.q[r.clone()],
-                    qd: &mut out.qd[r.clone()],
-                    qdd: &mut out.qdd[r.clone()],
-                    jerk: &mut out.jerk[r],
-                },
-            )?;
-        }
-        Ok(())
+        self.sample_all(prim, &stretched, Some(warp), out, scratch)
     }
 }

@@ -56,6 +56,20 @@ pub struct PlanScratch {
     pub(crate) pending: Vec<tomp_dmp3::WarpSegment>,
 }
 
+impl PlanScratch {
+    /// The exact time-scaling split ([`TorqueSplit::compute`]) of the decode in `dec`.
+    pub(crate) fn compute_split(&mut self) {
+        let PlanScratch {
+            split,
+            rigid,
+            data,
+            dec,
+            ..
+        } = self;
+        split.compute(rigid, data, &dec.q, &dec.qd, &dec.qdd);
+    }
+}
+
 /// The learned planner: one per model, shared by any number of threads (it is `Sync`), each
 /// with its own [`PlanScratch`].
 #[derive(Clone, Debug)]
@@ -328,16 +342,7 @@ impl Planner {
         let st = &self.settings;
         let mut check = (f64::INFINITY, joint, f64::INFINITY);
         // Exact split of the torque by time-scaling class, then the smallest factor.
-        {
-            let PlanScratch {
-                split,
-                rigid,
-                data,
-                dec,
-                ..
-            } = s;
-            split.compute(rigid, data, &dec.q, &dec.qd, &dec.qdd);
-        }
+        s.compute_split();
         let found = s.split.min_scale_in(
             &s.full,
             &self.tau_max,

@@ -44,16 +44,7 @@ impl Planner {
         let ramp = (st.slowdown_ramp / theta).max(1e-3);
         let target = allowed - SLOWDOWN_GUARD;
         for _ in 0..SLOWDOWN_PASSES {
-            {
-                let PlanScratch {
-                    split,
-                    rigid,
-                    data,
-                    dec,
-                    ..
-                } = s;
-                split.compute(rigid, data, &dec.q, &dec.qd, &dec.qdd);
-            }
+            s.compute_split();
             // New segments wait in `s.pending`: the phases of this pass are those of the warp the
             // decode was made with.
             s.pending.clear();
