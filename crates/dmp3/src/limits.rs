@@ -73,6 +73,10 @@ pub struct LimitScratch {
     tmp: Vec<f64>,
     /// Position and velocity at every grid node (see `grid_values`).
     grid: Vec<f64>,
+    /// The same before the correction of the current joint.
+    grid0: Vec<f64>,
+    /// Per row of C: (node, derivative, scale) of its basis response (see [`GridKernel`]).
+    row_nodes: Vec<(usize, usize, f64)>,
 }
 
 impl LimitScratch {
@@ -92,6 +96,8 @@ impl LimitScratch {
             z: Vec::with_capacity(r),
             tmp: Vec::with_capacity(r),
             grid: Vec::with_capacity(2 * (settings.rk4_steps + 1)),
+            grid0: Vec::with_capacity(2 * (settings.rk4_steps + 1)),
+            row_nodes: Vec::with_capacity(r),
         }
     }
 }
@@ -277,7 +283,16 @@ impl Dmp {
             z,
             tmp,
             grid,
+            grid0,
+            row_nodes,
         } = scratch;
+        // The kernel is built once per codec (a response computed per call would rebuild it).
+        let kernel = match (&resp, metric) {
+            (std::borrow::Cow::Borrowed(r), Some(g)) => {
+                Some(r.grid_kernel.get_or_init(|| GridKernel::build(r, g)))
+            }
+            _ => None,
+        };
         for j in 0..nj {
             let (lo, hi) = (
                 limits.lower[j] + limits.guard,
@@ -316,26 +331,25 @@ impl Dmp {
                 let mut best: Option<(usize, usize, f64, f64, f64)> = None;
                 let mut consider = |k: usize, d: usize, ex: f64, norm: f64, target: f64| {
                     let taken = |&(ka, da): &(usize, usize)| da == d && ka.abs_diff(k) < sep;
-                    if ex > 0.0 && !skip.iter().any(taken) && best.is_none_or(|b| ex / norm > b.2) {
+                    if ex > 0.0 && best.is_none_or(|b| ex / norm > b.2) && !skip.iter().any(taken) {
                         best = Some((k, d, ex / norm, target, ex));
                     }
                 };
+                // Most nodes are inside their bounds: test that first, branch-light.
+                let range = (hi - lo).max(1e-9);
+                let speed = vbound.zip(vdetect).zip(vmax);
                 for k in 0..=n {
                     if with_position {
                         let y = grid[2 * k] + g;
-                        let range = (hi - lo).max(1e-9);
-                        if y > hi {
-                            consider(k, 0, y - hi, range, hi);
-                        } else {
-                            consider(k, 0, lo - y, range, lo);
+                        if y > hi || y < lo {
+                            let (ex, target) = if y > hi { (y - hi, hi) } else { (lo - y, lo) };
+                            consider(k, 0, ex, range, target);
                         }
                     }
-                    if let (Some(vb), Some(vd), Some(vm)) = (vbound, vdetect, vmax) {
+                    if let Some(((vb, vd), vm)) = speed {
                         let v = grid[2 * k + 1] * inv_t;
-                        if v > vd {
-                            consider(k, 1, v - vb, vm, vb);
-                        } else if v < -vd {
-                            consider(k, 1, -vb - v, vm, -vb);
+                        if v.abs() > vd {
+                            consider(k, 1, v.abs() - vb, vm, vb.copysign(v));
                         }
                     }
                 }
@@ -395,6 +409,9 @@ impl Dmp {
             rows.clear();
             rhs.clear();
             chol.clear();
+            row_nodes.clear();
+            grid0.clear();
+            grid0.extend_from_slice(grid);
             for e in 0..3 {
                 r.clear();
                 r.extend_from_slice(&resp.end_row(e)[..m]);
@@ -405,6 +422,7 @@ impl Dmp {
                     break;
                 }
                 rhs.push(0.0);
+                row_nodes.push((n, e, 1.0));
             }
             while active.len() < limits.max_nodes && rhs.len() == 3 + active.len() {
                 let Some((k, d, _, target, _)) = worst(prim.weights.joint(j), grid, active) else {
@@ -420,6 +438,7 @@ impl Dmp {
                     break;
                 }
                 active.push((k, d));
+                row_nodes.push((k, d, c));
                 rhs.push(target - value(w0, k, d));
                 solve_factored(chol, rhs, z);
                 dw.clear();
@@ -436,6 +455,14 @@ impl Dmp {
                 for a in 0..m {
                     wj[a] = w0[a] + dw[a];
                 }
+                match kernel {
+                    // The grid moves by kj sum_r z_r K_r (the rows' grid responses).
+                    Some(kern) => kern.combine(grid0, row_nodes, z, kj, grid),
+                    None => grid_values(&resp, prim.weights.joint(j), e0, kj, true, grid),
+                }
+            }
+            if kernel.is_some() && !active.is_empty() {
+                // The residuals from the exact grid (the kernel is single precision).
                 grid_values(&resp, prim.weights.joint(j), e0, kj, true, grid);
             }
             let w = prim.weights.joint(j);
@@ -568,6 +595,85 @@ fn back_subst_t(g: &[f64], m: usize, x: &mut [f64]) {
     }
 }
 
+/// The scan's grid responses of every correction row, for the acceleration metric.
+///
+/// A row of \(C\) is a basis response \(\alpha\, r^{(d)}(s_k)\) (scaled by \(\kappa_j\) and
+/// \(T^{-d}\), or an end row at \(k = n\)); the minimiser is \(\Delta w = H^{-1} C^T z\), so the
+/// scanned grid (positions and velocities of every node) moves by
+/// \(\kappa_j \sum_r z_r \alpha_r K_{(k_r, d_r)}\) with \(K_{(k, d)} = R_{0,1} H^{-1} r^{(d)}(s_k)^T\).
+/// With \(K\) stored for every node and derivative, a pinned node costs `2 (n + 1)` multiply-adds
+/// per active row instead of a new grid evaluation over all `M` weights (`2 (n + 1) M`). Single
+/// precision (1.6 MB at n = 256): the scan only chooses the next node; the residuals and the
+/// weights are computed in double precision.
+#[derive(Debug, Clone)]
+pub(crate) struct GridKernel {
+    /// Column `3 k + d` holds `K_(k, d)`, `2 (n + 1)` entries in the grid's order.
+    cols: Vec<f32>,
+    len: usize,
+}
+
+impl GridKernel {
+    /// From a response and the Cholesky factor `g` of its acceleration metric.
+    pub(crate) fn build(resp: &crate::model::Response, g: &[f64]) -> GridKernel {
+        let (m, n) = (resp.m, resp.n);
+        let len = 2 * (n + 1);
+        let mut cols = Vec::with_capacity(3 * (n + 1) * len);
+        let (mut u, mut col) = (vec![0.0; m], Vec::with_capacity(len));
+        for k in 0..=n {
+            for d in 0..3 {
+                u.copy_from_slice(&resp.row(k, d)[..m]);
+                forward_subst(g, m, &mut u);
+                back_subst_t(g, m, &mut u);
+                grid_values(resp, &u, 0.0, 1.0, true, &mut col);
+                cols.extend(col.iter().map(|&v| v as f32));
+            }
+        }
+        GridKernel { cols, len }
+    }
+
+    /// `grid = grid0 + kj sum_r z_r alpha_r K_(k_r, d_r)` for the rows `(k_r, d_r, alpha_r)`.
+    fn combine(
+        &self,
+        grid0: &[f64],
+        rows: &[(usize, usize, f64)],
+        z: &[f64],
+        kj: f64,
+        grid: &mut [f64],
+    ) {
+        let len = self.len;
+        grid[..len].copy_from_slice(&grid0[..len]);
+        for (&(k, d, alpha), &zr) in rows.iter().zip(z) {
+            let c = kj * zr * alpha;
+            let col = &self.cols[(3 * k + d) * len..(3 * k + d + 1) * len];
+            axpy_f32(c, col, &mut grid[..len]);
+        }
+    }
+}
+
+/// `y += a x` with `x` in single precision (vectorised by the compiler; AVX2 when available).
+fn axpy_f32(a: f64, x: &[f32], y: &mut [f64]) {
+    #[cfg(target_arch = "x86_64")]
+    if std::arch::is_x86_feature_detected!("avx2") {
+        // SAFETY: the CPU has the feature the function is compiled for (checked above).
+        unsafe { axpy_f32_avx2(a, x, y) };
+        return;
+    }
+    axpy_f32_body(a, x, y);
+}
+
+#[cfg(target_arch = "x86_64")]
+#[target_feature(enable = "avx2")]
+unsafe fn axpy_f32_avx2(a: f64, x: &[f32], y: &mut [f64]) {
+    axpy_f32_body(a, x, y);
+}
+
+#[inline(always)]
+fn axpy_f32_body(a: f64, x: &[f32], y: &mut [f64]) {
+    for (yi, &xi) in y.iter_mut().zip(x) {
+        *yi += a * f64::from(xi);
+    }
+}
+
 /// `grid[2 k + d] = e0 r_free^{(d)}(s_k) + kj sum_a w_a r_a^{(d)}(s_k)` for d = 0, 1 at every grid
 /// node k (the position before adding the goal, the velocity before dividing by T); all zeros
 /// when `needed` is false. Four rows at a time with independent sums (one row's sum is bound
@@ -582,20 +688,26 @@ fn grid_values(
     grid: &mut Vec<f64>,
 ) {
     let n = resp.n;
-    grid.clear();
-    grid.resize(2 * (n + 1), 0.0);
     if !needed {
+        grid.clear();
+        grid.resize(2 * (n + 1), 0.0);
         return;
     }
+    // Every entry is written below: no zeroing first.
+    grid.resize(2 * (n + 1), 0.0);
     #[cfg(target_arch = "x86_64")]
     if std::arch::is_x86_feature_detected!("avx2") && std::arch::is_x86_feature_detected!("fma") {
         // SAFETY: the CPU has the features the function is compiled for (checked above).
         unsafe { grid_values_fma(resp, w, e0, kj, grid) };
         return;
     }
-    grid_values_body::<false>(resp, w, e0, kj, grid);
+    grid_values_body(resp, w, e0, kj, grid);
 }
 
+/// The AVX2 kernel of [`grid_values`]: one 4-wide accumulator per row, the weights loaded once
+/// per chunk for the four rows of two nodes. Written with intrinsics because the compiler
+/// vectorises the portable body across the four rows instead (a transpose per chunk, measured:
+/// 62 k instructions per grid of 257 nodes at M = 40 against 14 k here).
 #[cfg(target_arch = "x86_64")]
 #[target_feature(enable = "avx2,fma")]
 unsafe fn grid_values_fma(
@@ -605,21 +717,61 @@ unsafe fn grid_values_fma(
     kj: f64,
     grid: &mut [f64],
 ) {
-    grid_values_body::<true>(resp, w, e0, kj, grid);
-}
-
-#[inline(always)]
-fn grid_values_body<const FMA: bool>(
-    resp: &crate::model::Response,
-    w: &[f64],
-    e0: f64,
-    kj: f64,
-    grid: &mut [f64],
-) {
+    use std::arch::x86_64::*;
     let (m, n) = (resp.m, resp.n);
     let w = &w[..m];
     let c = m + 1;
-    let madd = |a: f64, b: f64, acc: f64| if FMA { a.mul_add(b, acc) } else { acc + a * b };
+    let chunks = m / 4;
+    let data = &resp.data;
+    assert!(data.len() >= (n + 1) * 4 * c && grid.len() >= 2 * (n + 1));
+    let hsum = |v: __m256d| {
+        let lo = _mm256_castpd256_pd128(v);
+        let hi = _mm256_extractf128_pd::<1>(v);
+        let s = _mm_add_pd(lo, hi);
+        _mm_cvtsd_f64(_mm_add_sd(s, _mm_unpackhi_pd(s, s)))
+    };
+    let mut k = 0;
+    while k <= n {
+        let kk = if k < n { [k, k + 1] } else { [k, k] };
+        let starts = [
+            kk[0] * 4 * c,
+            kk[0] * 4 * c + c,
+            kk[1] * 4 * c,
+            kk[1] * 4 * c + c,
+        ];
+        let mut acc = [_mm256_setzero_pd(); 4];
+        for ch in 0..chunks {
+            let i = 4 * ch;
+            // SAFETY: i + 4 <= m < c, and every row start + c is within `data` (asserted above).
+            let wv = unsafe { _mm256_loadu_pd(w.as_ptr().add(i)) };
+            for q in 0..4 {
+                let r = unsafe { _mm256_loadu_pd(data.as_ptr().add(starts[q] + i)) };
+                acc[q] = _mm256_fmadd_pd(r, wv, acc[q]);
+            }
+        }
+        let mut out = [0.0f64; 4];
+        for q in 0..4 {
+            let row = &data[starts[q]..starts[q] + c];
+            let mut sum = hsum(acc[q]);
+            for i in 4 * chunks..m {
+                sum = row[i].mul_add(w[i], sum);
+            }
+            out[q] = e0 * row[m] + kj * sum;
+        }
+        grid[2 * kk[0]] = out[0];
+        grid[2 * kk[0] + 1] = out[1];
+        grid[2 * kk[1]] = out[2];
+        grid[2 * kk[1] + 1] = out[3];
+        k += 2;
+    }
+}
+
+#[inline(always)]
+fn grid_values_body(resp: &crate::model::Response, w: &[f64], e0: f64, kj: f64, grid: &mut [f64]) {
+    let (m, n) = (resp.m, resp.n);
+    let w = &w[..m];
+    let c = m + 1;
+    let madd = |a: f64, b: f64, acc: f64| acc + a * b;
     // Rows (k, 0), (k, 1) are adjacent in `resp.data`: the two derivatives of two nodes per block.
     let mut k = 0;
     while k <= n {
@@ -672,7 +824,7 @@ mod tests {
         let mut fast = Vec::new();
         grid_values(&resp, &w, e0, kj, true, &mut fast);
         let mut plain = vec![0.0; fast.len()];
-        grid_values_body::<false>(&resp, &w, e0, kj, &mut plain);
+        grid_values_body(&resp, &w, e0, kj, &mut plain);
         for k in 0..=resp.n {
             for d in 0..2 {
                 let row = resp.row(k, d);
@@ -689,5 +841,58 @@ mod tests {
         }
         grid_values(&resp, &w, e0, kj, false, &mut fast);
         assert!(fast.iter().all(|&v| v == 0.0));
+    }
+
+    /// The kernel's grid change equals the grid of the weight change it stands for:
+    /// `grid(w0 + H^-1 C^T z) - grid(w0) = kj sum_r z_r alpha_r K_r`.
+    #[test]
+    fn grid_kernel_combination_equals_the_grid_of_the_weight_change() {
+        let dmp = Dmp::new(crate::Settings::default()).unwrap();
+        let resp = dmp.response_for(0.7).unwrap();
+        let (m, n) = (resp.m, resp.n);
+        let g = resp
+            .acc_metric
+            .get()
+            .expect("fixed codec builds its metric");
+        let kern = GridKernel::build(&resp, g);
+        let w0: Vec<f64> = (0..m).map(|a| (a as f64 * 0.37).sin() * 1e3).collect();
+        let (e0, kj) = (-0.8, 1.3e-3);
+        let rows = [
+            (n, 0, 1.0),
+            (n, 1, 1.0),
+            (n, 2, 1.0),
+            (40, 1, 2.0),
+            (131, 0, -0.5),
+            (200, 2, 0.1),
+        ];
+        let z = [0.3, -1.1, 0.02, 4.0, -2.5, 0.7];
+        // dw = H^-1 sum_r z_r alpha_r r_(k_r, d_r), H = G G^T.
+        let mut dw = vec![0.0; m];
+        for (&(k, d, alpha), &zr) in rows.iter().zip(&z) {
+            for a in 0..m {
+                dw[a] += zr * alpha * resp.row(k, d)[a];
+            }
+        }
+        forward_subst(g, m, &mut dw);
+        back_subst_t(g, m, &mut dw);
+        let w1: Vec<f64> = w0.iter().zip(&dw).map(|(a, b)| a + b).collect();
+        let (mut grid0, mut exact) = (Vec::new(), Vec::new());
+        grid_values(&resp, &w0, e0, kj, true, &mut grid0);
+        grid_values(&resp, &w1, e0, kj, true, &mut exact);
+        let mut fast = vec![0.0; grid0.len()];
+        kern.combine(&grid0, &rows, &z, kj, &mut fast);
+        let scale = exact
+            .iter()
+            .zip(&grid0)
+            .fold(0.0f64, |a, (x, y)| a.max((x - y).abs()));
+        assert!(scale > 0.0);
+        for i in 0..fast.len() {
+            assert!(
+                (fast[i] - exact[i]).abs() <= 1e-5 * scale,
+                "entry {i}: kernel {} exact {}",
+                fast[i],
+                exact[i]
+            );
+        }
     }
 }

@@ -218,6 +218,9 @@ pub(crate) struct Response {
     /// Cholesky factor of the acceleration metric of the limit correction (built on first use,
     /// see `limits.rs`).
     pub acc_metric: std::sync::OnceLock<Vec<f64>>,
+    /// Grid responses of the acceleration-metric correction rows (see `limits::GridKernel`),
+    /// built on first use.
+    pub grid_kernel: std::sync::OnceLock<crate::limits::GridKernel>,
 }
 
 impl Response {
@@ -325,6 +328,19 @@ impl Dmp {
         Ok(dmp)
     }
 
+    /// Builds what the first limit correction would otherwise build on first use (the grid
+    /// responses of the acceleration metric, about 30 M instructions at the default size), so that
+    /// no correction pays for it: a runtime calls this once after loading. A codec without a fixed
+    /// response (its time scale depends on the duration) has nothing to prepare.
+    pub fn prepare_corrections(&self) {
+        if let Some(r) = &self.fixed
+            && let Some(g) = r.acc_metric.get()
+        {
+            r.grid_kernel
+                .get_or_init(|| crate::limits::GridKernel::build(r, g));
+        }
+    }
+
     /// The settings this codec was built with.
     pub fn settings(&self) -> &Settings {
         &self.settings
@@ -423,6 +439,7 @@ impl Dmp {
             data,
             corr: vec![0.0; m * 3],
             acc_metric: std::sync::OnceLock::new(),
+            grid_kernel: std::sync::OnceLock::new(),
         };
         r.corr = self.correction_matrix(&r)?;
         Ok(r)

@@ -97,6 +97,8 @@ pub struct Data {
     pub(crate) f_f: Vec<V3>,
     pub(crate) world: Vec<WorldBody>,
     pub(crate) aba: Vec<AbaBody>,
+    /// Lane buffers of [`rnea4`](crate::rnea4).
+    pub(crate) batch: crate::batch::BatchBuffers,
 }
 
 impl Data {
@@ -123,6 +125,7 @@ impl Data {
             f_f: vec![V3::zeros(); n],
             world: vec![WorldBody::default(); n],
             aba: vec![AbaBody::default(); n],
+            batch: crate::batch::BatchBuffers::new(n),
         }
     }
 }

@@ -144,6 +144,7 @@
 #![deny(missing_docs)]
 
 mod algorithms;
+mod batch;
 mod data;
 mod error;
 pub mod ik;
@@ -156,6 +157,7 @@ pub use algorithms::{
     aba, compute_rnea_derivatives, crba, gravity, kinetic_energy, nonlinear_effects,
     potential_energy, rnea,
 };
+pub use batch::{LANES, rnea4};
 pub use data::Data;
 pub use error::DynamicsError;
 pub use kinematics::{forward_kinematics, jacobian, tool_pose};

@@ -573,6 +573,52 @@ fn payload_equals_mass_added_to_tip_link() {
     );
 }
 
+/// Four states at once ([`rnea4`]) against one at a time, on every model (general axes, a
+/// prismatic joint, payloads, armature), with smooth and exact friction, some velocities exactly
+/// zero (sign(0) = 0) and reused buffers.
+#[test]
+fn four_lane_rnea_equals_the_scalar_rnea() {
+    let mut rng = ChaCha8Rng::seed_from_u64(41);
+    for (name, mut model) in models() {
+        let n = model.nv;
+        let mut data = Data::new(&model);
+        for friction in [
+            Friction::Smooth {
+                velocity_scale: 0.05,
+            },
+            Friction::Exact,
+        ] {
+            model.set_friction(friction).unwrap();
+            for trial in 0..20 {
+                let q = rand_vec(&mut rng, LANES * n, 3.0);
+                let mut qd = rand_vec(&mut rng, LANES * n, 4.0);
+                let qdd = rand_vec(&mut rng, LANES * n, 30.0);
+                if trial % 2 == 0 {
+                    for v in qd.iter_mut().step_by(3) {
+                        *v = 0.0;
+                    }
+                }
+                let mut tau = vec![f64::NAN; LANES * n];
+                rnea4(&model, &mut data, &q, &qd, &qdd, &mut tau);
+                for l in 0..LANES {
+                    let r = l * n..(l + 1) * n;
+                    let t = rnea(&model, &mut data, &q[r.clone()], &qd[r.clone()], &qdd[r]);
+                    let scale = t.iter().fold(1.0f64, |a, v| a.max(v.abs()));
+                    for j in 0..n {
+                        let e = (t[j] - tau[l * n + j]).abs();
+                        assert!(
+                            e <= 1e-12 * scale,
+                            "{name} {friction:?} trial {trial} lane {l} joint {j}: {} vs {}",
+                            tau[l * n + j],
+                            t[j]
+                        );
+                    }
+                }
+            }
+        }
+    }
+}
+
 #[test]
 fn repeated_calls_on_one_data_agree() {
     let model = Model::from_urdf_str(&random_urdf(4, 6)).unwrap();

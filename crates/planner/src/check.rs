@@ -112,11 +112,25 @@ impl Planner {
     /// Full RNEA (friction included) at every sample of `s.dec` into `tau`; returns
     /// (peak torque utilisation, its joint, peak velocity utilisation).
     pub(crate) fn full_check(&self, s: &mut PlanScratch, tau: &mut Vec<f64>) -> (f64, usize, f64) {
+        use tomp_dynamics::LANES;
         let d = self.model.dof;
         let k = s.dec.times.len();
         tau.clear();
-        let (mut peak, mut joint, mut vpeak) = (0.0f64, 0usize, 0.0f64);
-        for i in 0..k {
+        tau.resize(k * d, 0.0);
+        // Four samples per RNEA pass (`rnea4`), the last few one by one.
+        let batched = k / LANES * LANES;
+        for i in (0..batched).step_by(LANES) {
+            let r = i * d..(i + LANES) * d;
+            tomp_dynamics::rnea4(
+                &s.full,
+                &mut s.data,
+                &s.dec.q[r.clone()],
+                &s.dec.qd[r.clone()],
+                &s.dec.qdd[r.clone()],
+                &mut tau[r],
+            );
+        }
+        for i in batched..k {
             let r = i * d..(i + 1) * d;
             let t = tomp_dynamics::rnea(
                 &s.full,
@@ -125,15 +139,18 @@ impl Planner {
                 &s.dec.qd[r.clone()],
                 &s.dec.qdd[r.clone()],
             );
+            tau[r].copy_from_slice(t);
+        }
+        let (mut peak, mut joint, mut vpeak) = (0.0f64, 0usize, 0.0f64);
+        for i in 0..k {
             for j in 0..d {
-                let u = t[j].abs() / self.tau_max[j];
+                let u = tau[i * d + j].abs() / self.tau_max[j];
                 if u > peak {
                     peak = u;
                     joint = j;
                 }
                 vpeak = vpeak.max(s.dec.qd[i * d + j].abs() / self.qd_max[j]);
             }
-            tau.extend_from_slice(t);
         }
         (peak, joint, vpeak)
     }
@@ -197,36 +214,79 @@ impl Planner {
             fine_q,
             fine_qd,
             fine_qdd,
+            fine_tau,
             ..
         } = s;
+        use tomp_dynamics::LANES;
+        // The interpolated states are gathered four at a time (one `rnea4` pass each).
+        fine_q.resize(LANES * d, 0.0);
+        fine_qd.resize(LANES * d, 0.0);
+        fine_qdd.resize(LANES * d, 0.0);
+        fine_tau.resize(LANES * d, 0.0);
+        let mut filled = 0;
+        let mut flush = |filled: usize,
+                         b: &mut Between,
+                         fine_q: &[f64],
+                         fine_qd: &[f64],
+                         fine_qdd: &[f64],
+                         fine_tau: &mut [f64]| {
+            if filled == LANES {
+                tomp_dynamics::rnea4(full, data, fine_q, fine_qd, fine_qdd, fine_tau);
+            } else {
+                for l in 0..filled {
+                    let r = l * d..(l + 1) * d;
+                    let t = tomp_dynamics::rnea(
+                        full,
+                        data,
+                        &fine_q[r.clone()],
+                        &fine_qd[r.clone()],
+                        &fine_qdd[r.clone()],
+                    );
+                    fine_tau[r].copy_from_slice(t);
+                }
+            }
+            for l in 0..filled {
+                for j in 0..d {
+                    let (q, qd) = (fine_q[l * d + j], fine_qd[l * d + j]);
+                    let u = fine_tau[l * d + j].abs() / self.tau_max[j];
+                    if u > b.peak {
+                        (b.peak, b.joint) = (u, j);
+                    }
+                    b.vpeak = b.vpeak.max(qd.abs() / self.qd_max[j]);
+                    let (lo, hi) = (self.robot.lower[j], self.robot.upper[j]);
+                    let ex = (lo - q).max(q - hi);
+                    if ex > b.excursion {
+                        (b.excursion, b.excursion_joint, b.excursion_value) = (ex, j, q);
+                    }
+                }
+            }
+        };
         for i in 0..k - 1 {
             let (t0, t1) = (dec.times[i], dec.times[i + 1]);
             let m = ((t1 - t0) * rate - 1e-9).ceil().max(1.0) as usize;
             let (a, c) = (i * d..(i + 1) * d, (i + 1) * d..(i + 2) * d);
             for step in 1..m {
                 let t = t0 + (t1 - t0) * step as f64 / m as f64;
+                let r = filled * d..(filled + 1) * d;
                 crate::trajectory::hermite5(
                     (t0, t1),
                     (&dec.q[a.clone()], &dec.qd[a.clone()], &dec.qdd[a.clone()]),
                     (&dec.q[c.clone()], &dec.qd[c.clone()], &dec.qdd[c.clone()]),
                     t,
-                    (fine_q, fine_qd, fine_qdd),
+                    (
+                        &mut fine_q[r.clone()],
+                        &mut fine_qd[r.clone()],
+                        &mut fine_qdd[r],
+                    ),
                 );
-                let tau = tomp_dynamics::rnea(full, data, fine_q, fine_qd, fine_qdd);
-                for j in 0..d {
-                    let u = tau[j].abs() / self.tau_max[j];
-                    if u > b.peak {
-                        (b.peak, b.joint) = (u, j);
-                    }
-                    b.vpeak = b.vpeak.max(fine_qd[j].abs() / self.qd_max[j]);
-                    let (lo, hi) = (self.robot.lower[j], self.robot.upper[j]);
-                    let ex = (lo - fine_q[j]).max(fine_q[j] - hi);
-                    if ex > b.excursion {
-                        (b.excursion, b.excursion_joint, b.excursion_value) = (ex, j, fine_q[j]);
-                    }
+                filled += 1;
+                if filled == LANES {
+                    flush(filled, &mut b, fine_q, fine_qd, fine_qdd, fine_tau);
+                    filled = 0;
                 }
             }
         }
+        flush(filled, &mut b, fine_q, fine_qd, fine_qdd, fine_tau);
         b
     }
 

@@ -42,12 +42,14 @@ pub struct PlanScratch {
     pub(crate) backup: Vec<f64>,
     /// Joints whose start is their goal (they stay exactly still).
     pub(crate) still: Vec<bool>,
-    /// One interpolated state of the check between samples (length dof each).
+    /// Interpolated states of the check between samples (`LANES` states of dof values each).
     pub(crate) fine_q: Vec<f64>,
     /// Its velocity.
     pub(crate) fine_qd: Vec<f64>,
     /// Its acceleration.
     pub(crate) fine_qdd: Vec<f64>,
+    /// Their torques.
+    pub(crate) fine_tau: Vec<f64>,
     /// The fallback's optimal-planner workspace (made on first use).
     pub(crate) fallback: crate::fallback::FallbackScratch,
     /// The local slow-down of the current decode (empty: none).
@@ -130,6 +132,7 @@ impl Planner {
             )));
         }
         let dmp = Dmp::new(model.dmp)?;
+        dmp.prepare_corrections();
         let settings = PlanSettings::default();
         let capacity = Self::capacity_for(&model, &settings);
         let mut model = model;
@@ -225,9 +228,10 @@ impl Planner {
             bounds: Vec::with_capacity(cap * d),
             backup: Vec::with_capacity(d * self.model.dmp.n_basis),
             still: vec![false; d],
-            fine_q: vec![0.0; d],
-            fine_qd: vec![0.0; d],
-            fine_qdd: vec![0.0; d],
+            fine_q: vec![0.0; tomp_dynamics::LANES * d],
+            fine_qd: vec![0.0; tomp_dynamics::LANES * d],
+            fine_qdd: vec![0.0; tomp_dynamics::LANES * d],
+            fine_tau: vec![0.0; tomp_dynamics::LANES * d],
             fallback: crate::fallback::FallbackScratch::default(),
             warp: TimeWarp::with_capacity(WARP_CAPACITY),
             pending: Vec::with_capacity(crate::slowdown::MAX_CLUSTERS + 1),

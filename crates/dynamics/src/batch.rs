@@ -1,0 +1,376 @@
+//! Inverse dynamics of four states at once: the recursive Newton–Euler pass of [`crate::rnea`]
+//! with every scalar replaced by four lanes, one state per lane.
+//!
+//! A planner checks a trajectory sample by sample: hundreds of independent RNEA calls on the same
+//! model. The recursion has no branch that depends on the state (the joint kinds and axes are the
+//! model's), so four states go through it in lock-step and each arithmetic operation becomes one
+//! 4-wide vector operation (AVX2 where the CPU has it, checked at run time; two SSE2 halves
+//! otherwise). The arithmetic is the scalar algorithm's, operation for operation, without fused
+//! multiply-adds, so each lane equals [`crate::rnea`] of its state up to the summation order of a
+//! few 3 x 3 products (tested to 1e-12 relative). `sin`/`cos` are the standard library's, per lane.
+//!
+//! Written by hand: `std::simd` is not stable, and nalgebra's SIMD scalars (simba's `AutoSimd`)
+//! would need the whole model in lane types; four plain `[f64; 4]` lanes are what LLVM vectorises.
+
+use crate::Data;
+use crate::model::{AxisKind, JointKind, Model};
+use crate::spatial::{M3, V3};
+use std::ops::{Add, AddAssign, Mul, Neg, Sub};
+
+/// States per batch.
+pub const LANES: usize = 4;
+
+/// One scalar per lane.
+#[derive(Clone, Copy, Debug, Default, PartialEq)]
+pub(crate) struct X(pub(crate) [f64; LANES]);
+
+impl X {
+    #[inline(always)]
+    fn splat(v: f64) -> X {
+        X([v; LANES])
+    }
+}
+
+macro_rules! lane_op {
+    ($tr:ident, $f:ident, $op:tt) => {
+        impl $tr for X {
+            type Output = X;
+            #[inline(always)]
+            fn $f(self, o: X) -> X {
+                X(std::array::from_fn(|l| self.0[l] $op o.0[l]))
+            }
+        }
+        impl $tr<f64> for X {
+            type Output = X;
+            #[inline(always)]
+            fn $f(self, o: f64) -> X {
+                X(std::array::from_fn(|l| self.0[l] $op o))
+            }
+        }
+    };
+}
+lane_op!(Add, add, +);
+lane_op!(Sub, sub, -);
+lane_op!(Mul, mul, *);
+
+impl Neg for X {
+    type Output = X;
+    #[inline(always)]
+    fn neg(self) -> X {
+        X(self.0.map(|v| -v))
+    }
+}
+
+/// A 3-vector per lane.
+#[derive(Clone, Copy, Debug, Default, PartialEq)]
+pub(crate) struct XV([X; 3]);
+
+impl XV {
+    #[inline(always)]
+    fn splat(v: &V3) -> XV {
+        XV([X::splat(v.x), X::splat(v.y), X::splat(v.z)])
+    }
+    #[inline(always)]
+    fn cross(&self, o: &XV) -> XV {
+        let (a, b) = (&self.0, &o.0);
+        XV([
+            a[1] * b[2] - a[2] * b[1],
+            a[2] * b[0] - a[0] * b[2],
+            a[0] * b[1] - a[1] * b[0],
+        ])
+    }
+    /// `v × self` for a constant `v`.
+    #[inline(always)]
+    fn const_cross(v: &V3, b: &XV) -> XV {
+        let b = &b.0;
+        XV([
+            b[2] * v.y - b[1] * v.z,
+            b[0] * v.z - b[2] * v.x,
+            b[1] * v.x - b[0] * v.y,
+        ])
+    }
+    #[inline(always)]
+    fn scale(v: &V3, s: X) -> XV {
+        XV([s * v.x, s * v.y, s * v.z])
+    }
+    #[inline(always)]
+    fn dot_const(&self, v: &V3) -> X {
+        self.0[0] * v.x + self.0[1] * v.y + self.0[2] * v.z
+    }
+}
+
+impl Add for XV {
+    type Output = XV;
+    #[inline(always)]
+    fn add(self, o: XV) -> XV {
+        XV([self.0[0] + o.0[0], self.0[1] + o.0[1], self.0[2] + o.0[2]])
+    }
+}
+
+impl Sub for XV {
+    type Output = XV;
+    #[inline(always)]
+    fn sub(self, o: XV) -> XV {
+        XV([self.0[0] - o.0[0], self.0[1] - o.0[1], self.0[2] - o.0[2]])
+    }
+}
+
+impl AddAssign for XV {
+    #[inline(always)]
+    fn add_assign(&mut self, o: XV) {
+        *self = *self + o;
+    }
+}
+
+/// A 3 x 3 matrix per lane, column-major (`c[col][row]`).
+#[derive(Clone, Copy, Debug, Default, PartialEq)]
+pub(crate) struct XM([XV; 3]);
+
+impl XM {
+    #[inline(always)]
+    fn col(r: &M3, j: usize) -> XV {
+        XV([
+            X::splat(r[(0, j)]),
+            X::splat(r[(1, j)]),
+            X::splat(r[(2, j)]),
+        ])
+    }
+    /// `self * v`.
+    #[inline(always)]
+    fn mul(&self, v: &XV) -> XV {
+        let c = &self.0;
+        let v = &v.0;
+        XV(std::array::from_fn(|i| {
+            c[0].0[i] * v[0] + c[1].0[i] * v[1] + c[2].0[i] * v[2]
+        }))
+    }
+    /// `selfᵀ * v`.
+    #[inline(always)]
+    fn tr_mul(&self, v: &XV) -> XV {
+        let c = &self.0;
+        let v = &v.0;
+        XV(std::array::from_fn(|j| {
+            c[j].0[0] * v[0] + c[j].0[1] * v[1] + c[j].0[2] * v[2]
+        }))
+    }
+}
+
+/// `M3 * v` for a constant matrix.
+#[inline(always)]
+fn const_mul(r: &M3, v: &XV) -> XV {
+    let v = &v.0;
+    XV(std::array::from_fn(|i| {
+        v[0] * r[(i, 0)] + v[1] * r[(i, 1)] + v[2] * r[(i, 2)]
+    }))
+}
+
+/// `R · Rot(axis, q)` per lane (see `kinematics::rot_about`).
+#[inline(always)]
+fn rot_about(r: &M3, k: AxisKind, axis: &V3, s: X, c: X) -> XM {
+    let (c0, c1, c2) = (XM::col(r, 0), XM::col(r, 1), XM::col(r, 2));
+    let lin = |a: &XV, ca: X, b: &XV, cb: X| {
+        XV([
+            a.0[0] * ca + b.0[0] * cb,
+            a.0[1] * ca + b.0[1] * cb,
+            a.0[2] * ca + b.0[2] * cb,
+        ])
+    };
+    match k {
+        AxisKind::Z | AxisKind::NegZ => {
+            let s = if k == AxisKind::Z { s } else { -s };
+            XM([lin(&c0, c, &c1, s), lin(&c1, c, &c0, -s), c2])
+        }
+        AxisKind::X | AxisKind::NegX => {
+            let s = if k == AxisKind::X { s } else { -s };
+            XM([c0, lin(&c1, c, &c2, s), lin(&c2, c, &c1, -s)])
+        }
+        AxisKind::Y | AxisKind::NegY => {
+            let s = if k == AxisKind::Y { s } else { -s };
+            XM([lin(&c0, c, &c2, -s), c1, lin(&c0, s, &c2, c)])
+        }
+        AxisKind::General => {
+            // Rodrigues: A = I + s K + (1 - c) K², then R A column by column.
+            let (x, y, z) = (axis.x, axis.y, axis.z);
+            let one_c = X::splat(1.0) - c;
+            let k2 = [
+                [-(y * y + z * z), x * y, x * z],
+                [x * y, -(x * x + z * z), y * z],
+                [x * z, y * z, -(x * x + y * y)],
+            ];
+            let kk = [[0.0, -z, y], [z, 0.0, -x], [-y, x, 0.0]];
+            let a = |i: usize, j: usize| {
+                let id = if i == j { 1.0 } else { 0.0 };
+                s * kk[i][j] + one_c * k2[i][j] + id
+            };
+            XM(std::array::from_fn(|j| {
+                let col = XV([a(0, j), a(1, j), a(2, j)]);
+                const_mul(r, &col)
+            }))
+        }
+    }
+}
+
+/// Lane buffers of [`rnea4`], kept in [`Data`].
+#[derive(Clone, Debug, Default)]
+pub(crate) struct BatchBuffers {
+    f_n: Vec<XV>,
+    f_f: Vec<XV>,
+    r: Vec<XM>,
+    p: Vec<XV>,
+}
+
+impl BatchBuffers {
+    pub(crate) fn new(n: usize) -> Self {
+        BatchBuffers {
+            f_n: vec![XV::default(); n],
+            f_f: vec![XV::default(); n],
+            r: vec![XM::default(); n],
+            p: vec![XV::default(); n],
+        }
+    }
+}
+
+/// Inverse dynamics of four states: `q`, `qd`, `qdd` hold four consecutive states of `nv`
+/// values each (state-major, as a trajectory stores its samples), `tau` receives their four
+/// torque vectors the same way. Each equals [`crate::rnea`] of its state (payload, armature and
+/// friction included) to rounding.
+///
+/// # Panics
+/// If a slice is not `4 nv` long.
+pub fn rnea4(model: &Model, data: &mut Data, q: &[f64], qd: &[f64], qdd: &[f64], tau: &mut [f64]) {
+    let n = model.nv;
+    for (what, v) in [
+        ("q", q.len()),
+        ("qd", qd.len()),
+        ("qdd", qdd.len()),
+        ("tau", tau.len()),
+    ] {
+        assert_eq!(
+            v,
+            LANES * n,
+            "{what} must hold {LANES} states of {n} values"
+        );
+    }
+    if data.batch.f_n.len() != n {
+        data.batch = BatchBuffers::new(n);
+    }
+    #[cfg(target_arch = "x86_64")]
+    if std::arch::is_x86_feature_detected!("avx2") {
+        // SAFETY: the CPU has the feature the function is compiled for (checked above).
+        unsafe { rnea4_avx2(model, &mut data.batch, q, qd, qdd, tau) };
+        return;
+    }
+    rnea4_body(model, &mut data.batch, q, qd, qdd, tau);
+}
+
+#[cfg(target_arch = "x86_64")]
+#[target_feature(enable = "avx2")]
+unsafe fn rnea4_avx2(
+    model: &Model,
+    b: &mut BatchBuffers,
+    q: &[f64],
+    qd: &[f64],
+    qdd: &[f64],
+    tau: &mut [f64],
+) {
+    rnea4_body(model, b, q, qd, qdd, tau);
+}
+
+/// Joint `i` of the four states in `v` (`nv = n` values each).
+#[inline(always)]
+fn lane(v: &[f64], n: usize, i: usize) -> X {
+    X([v[i], v[n + i], v[2 * n + i], v[3 * n + i]])
+}
+
+/// `(I_o w + h × v, m v - h × w)`: the body's spatial inertia times a motion.
+#[inline(always)]
+fn inertia_mul(inertia: &crate::spatial::SpatialInertia, w: &XV, v: &XV) -> (XV, XV) {
+    (
+        const_mul(&inertia.i_o, w) + XV::const_cross(&inertia.h, v),
+        XV([v.0[0] * inertia.m, v.0[1] * inertia.m, v.0[2] * inertia.m])
+            - XV::const_cross(&inertia.h, w),
+    )
+}
+
+#[inline(always)]
+fn rnea4_body(
+    model: &Model,
+    buf: &mut BatchBuffers,
+    q: &[f64],
+    qd: &[f64],
+    qdd: &[f64],
+    tau: &mut [f64],
+) {
+    let n = model.nv;
+    let zero = XV::default();
+    let (mut w, mut v, mut dw) = (zero, zero, zero);
+    let mut dv = XV::splat(&-model.gravity);
+    for i in 0..n {
+        let b = &model.bodies[i];
+        let qi = lane(q, n, i);
+        let (r, p) = match b.kind {
+            JointKind::Prismatic => {
+                let off = const_mul(&b.rot, &XV::scale(&b.axis, qi));
+                (
+                    XM([XM::col(&b.rot, 0), XM::col(&b.rot, 1), XM::col(&b.rot, 2)]),
+                    XV::splat(&b.pos) + off,
+                )
+            }
+            JointKind::Revolute | JointKind::Continuous => {
+                let mut s = X::default();
+                let mut c = X::default();
+                for l in 0..LANES {
+                    (s.0[l], c.0[l]) = qi.0[l].sin_cos();
+                }
+                (
+                    rot_about(&b.rot, b.axis_kind, &b.axis, s, c),
+                    XV::splat(&b.pos),
+                )
+            }
+        };
+        let (qdi, qddi) = (lane(qd, n, i), lane(qdd, n, i));
+        let aq = XV::scale(&b.axis, qdi);
+        let mut wi = r.tr_mul(&w);
+        let mut vi = r.tr_mul(&(v + w.cross(&p)));
+        let mut dwi = r.tr_mul(&dw);
+        let mut dvi = r.tr_mul(&(dv + dw.cross(&p)));
+        match b.kind {
+            JointKind::Prismatic => {
+                vi += aq;
+                dvi += XV::scale(&b.axis, qddi) + wi.cross(&aq);
+            }
+            _ => {
+                wi += aq;
+                dwi += XV::scale(&b.axis, qddi) + wi.cross(&aq);
+                dvi += vi.cross(&aq);
+            }
+        }
+        let inertia = &model.inertias[i];
+        let (kn, kf) = inertia_mul(inertia, &wi, &vi);
+        let (an, af) = inertia_mul(inertia, &dwi, &dvi);
+        buf.f_n[i] = an + wi.cross(&kn) + vi.cross(&kf);
+        buf.f_f[i] = af + wi.cross(&kf);
+        buf.r[i] = r;
+        buf.p[i] = p;
+        (w, v, dw, dv) = (wi, vi, dwi, dvi);
+    }
+    for i in (0..n).rev() {
+        let b = &model.bodies[i];
+        let (fni, ffi) = (buf.f_n[i], buf.f_f[i]);
+        let t = match b.kind {
+            JointKind::Prismatic => ffi.dot_const(&b.axis),
+            _ => fni.dot_const(&b.axis),
+        };
+        let (qdi, qddi) = (lane(qd, n, i), lane(qdd, n, i));
+        for l in 0..LANES {
+            tau[l * n + i] =
+                t.0[l] + (model.armature[i] * qddi.0[l] + model.friction_j(i, qdi.0[l]));
+        }
+        if i > 0 {
+            let r = &buf.r[i];
+            let rf = r.mul(&ffi);
+            buf.f_f[i - 1] += rf;
+            buf.f_n[i - 1] += r.mul(&fni) + buf.p[i].cross(&rf);
+        }
+    }
+}
