@@ -12,7 +12,8 @@
 //! the whole list, `K` keeps only the model's first `K` principal-component scores
 //! ([`tomp_planner::TrainedModel::keep_components`]; `-` keeps them all), `RAMP` sets
 //! [`tomp_planner::PlanSettings::slowdown_ramp`] (0: uniform time scaling only). Prints one JSON
-//! object: all calls, then the learned plans and the optimal fallback's separately.
+//! object: all calls, then the learned plans and the optimal fallback's separately, and the five
+//! slowest calls (query index, repetition).
 
 use std::time::Instant;
 use tomp_planner::clock::thread_cpu_time;
@@ -83,13 +84,16 @@ fn main() -> Result<(), Box<dyn std::error::Error>> {
     let mut warped = 0usize;
     let (mut speed, mut limit, mut torque, mut scaled, mut optimal, mut errors) =
         (0, 0, 0, 0, 0, 0);
+    // (thread CPU, query index, repetition) of every call, for the slowest ones.
+    let mut calls: Vec<(f64, usize, usize)> = Vec::new();
     for rep in 0..reps {
-        for input in &inputs {
+        for (qi, input) in inputs.iter().enumerate() {
             let (c0, w0) = (thread_cpu_time(), Instant::now());
             let r = planner.plan_into(input, &mut scratch, &mut out);
             wall.push(w0.elapsed().as_secs_f64() * 1e6);
             let c = (thread_cpu_time() - c0) * 1e6;
             cpu.push(c);
+            calls.push((c, qi, rep));
             match (&r, out.source) {
                 (Ok(()), Source::Optimal) => fallback_cpu.push(c),
                 (Ok(()), _) => learned_cpu.push(c),
@@ -114,6 +118,12 @@ fn main() -> Result<(), Box<dyn std::error::Error>> {
     for v in [&mut cpu, &mut wall, &mut learned_cpu, &mut fallback_cpu] {
         v.sort_by(f64::total_cmp);
     }
+    calls.sort_by(|a, b| b.0.total_cmp(&a.0));
+    let slowest: Vec<_> = calls
+        .iter()
+        .take(5)
+        .map(|&(c, q, r)| serde_json::json!({"cpu_us": c, "query": q, "rep": r}))
+        .collect();
     let stats = |v: &[f64]| {
         if v.is_empty() {
             return serde_json::Value::Null;
@@ -140,6 +150,7 @@ fn main() -> Result<(), Box<dyn std::error::Error>> {
         "locally_slowed": warped,
         "optimal_fallback": optimal,
         "errors": errors,
+        "slowest": slowest,
     });
     println!("{}", serde_json::to_string_pretty(&report)?);
     Ok(())
