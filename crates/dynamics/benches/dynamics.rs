@@ -103,6 +103,50 @@ fn benches(c: &mut Criterion) {
         });
     }
     g.finish();
+    // Four states per call (`rnea4`) against four scalar calls on the same states.
+    let mut g = c.benchmark_group("rnea_x4");
+    for (id, m) in &robots {
+        let mut d = Data::new(m);
+        let n = m.nv;
+        let (q, qd, qdd) = state(n);
+        let four = |v: &[f64]| -> Vec<f64> {
+            (0..LANES)
+                .flat_map(|l| v.iter().map(move |x| x + 0.1 * l as f64))
+                .collect()
+        };
+        let (q4, qd4, qdd4) = (four(&q), four(&qd), four(&qdd));
+        let mut tau = vec![0.0; LANES * n];
+        g.bench_function(format!("{id}_rnea4"), |b| {
+            b.iter(|| {
+                rnea4(
+                    m,
+                    &mut d,
+                    black_box(&q4),
+                    black_box(&qd4),
+                    black_box(&qdd4),
+                    &mut tau,
+                );
+                tau[0]
+            })
+        });
+        g.bench_function(format!("{id}_scalar"), |b| {
+            b.iter(|| {
+                let mut acc = 0.0;
+                for l in 0..LANES {
+                    let r = l * n..(l + 1) * n;
+                    acc += rnea(
+                        m,
+                        &mut d,
+                        black_box(&q4[r.clone()]),
+                        &qd4[r.clone()],
+                        &qdd4[r],
+                    )[0];
+                }
+                acc
+            })
+        });
+    }
+    g.finish();
     let mut g = c.benchmark_group("crba");
     for (id, m) in &robots {
         let mut d = Data::new(m);

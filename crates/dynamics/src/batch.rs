@@ -210,6 +210,66 @@ fn rot_about(r: &M3, k: AxisKind, axis: &V3, s: X, c: X) -> XM {
     }
 }
 
+/// Largest |x| that [`sin_cos4`] reduces itself (k = round(2x/π) < 2^19 keeps every `k * PIO2_*`
+/// product exact); beyond it, or for a non-finite x, the standard library's per lane.
+const SINCOS_RANGE: f64 = 1e5;
+
+/// `(sin x, cos x)` of four lanes without a call per lane: `x = k π/2 + r` with `|r| <= π/4`
+/// (Cody–Waite: π/2 split into three parts, so that `x - k π/2` is exact to double precision),
+/// Taylor series of sin and cos in `r` to degree 17 and 16 (truncation below 1e-20 at
+/// `|r| = π/4`), then the quadrant `k mod 4`. Within a few units in the last place of the
+/// standard library's (tested on a dense grid and at the quadrant boundaries).
+#[inline(always)]
+pub(crate) fn sin_cos4(x: X) -> (X, X) {
+    if x.0.iter().any(|v| !(v.abs() <= SINCOS_RANGE)) {
+        let mut s = X::default();
+        let mut c = X::default();
+        for l in 0..LANES {
+            (s.0[l], c.0[l]) = x.0[l].sin_cos();
+        }
+        return (s, c);
+    }
+    // π/2 = PIO2_1 + PIO2_2 + PIO2_3 (33 + 33 + 53 significant bits).
+    const PIO2_1: f64 = 1.570_796_326_734_125_6;
+    const PIO2_2: f64 = 6.077_100_506_303_966e-11;
+    const PIO2_3: f64 = 2.022_266_248_795_950_6e-21;
+    const TWO_OVER_PI: f64 = std::f64::consts::FRAC_2_PI;
+    let k = X(x.0.map(|v| (v * TWO_OVER_PI).round()));
+    let r = ((x - k * PIO2_1) - k * PIO2_2) - k * PIO2_3;
+    let z = r * r;
+    // sin r = r (1 - z/3! + z²/5! - ...), cos r = 1 - z/2! + z²/4! - ..., Horner from the top.
+    const INV_FACT: [f64; 18] = {
+        let mut f = [1.0; 18];
+        let mut i = 1;
+        while i < 18 {
+            f[i] = f[i - 1] / i as f64;
+            i += 1;
+        }
+        f
+    };
+    let mut ps = X::splat(-INV_FACT[17]);
+    let mut pc = X::splat(INV_FACT[16]);
+    for i in (0..8).rev() {
+        let sign = if i % 2 == 0 { 1.0 } else { -1.0 };
+        ps = ps * z + sign * INV_FACT[2 * i + 1];
+        pc = pc * z + sign * INV_FACT[2 * i];
+    }
+    let sr = r * ps;
+    let cr = pc;
+    let mut s = X::default();
+    let mut c = X::default();
+    for l in 0..LANES {
+        let (sl, cl) = (sr.0[l], cr.0[l]);
+        (s.0[l], c.0[l]) = match (k.0[l] as i64).rem_euclid(4) {
+            0 => (sl, cl),
+            1 => (cl, -sl),
+            2 => (-sl, -cl),
+            _ => (-cl, sl),
+        };
+    }
+    (s, c)
+}
+
 /// Lane buffers of [`rnea4`], kept in [`Data`].
 #[derive(Clone, Debug, Default)]
 pub(crate) struct BatchBuffers {
@@ -317,11 +377,7 @@ fn rnea4_body(
                 )
             }
             JointKind::Revolute | JointKind::Continuous => {
-                let mut s = X::default();
-                let mut c = X::default();
-                for l in 0..LANES {
-                    (s.0[l], c.0[l]) = qi.0[l].sin_cos();
-                }
+                let (s, c) = sin_cos4(qi);
                 (
                     rot_about(&b.rot, b.axis_kind, &b.axis, s, c),
                     XV::splat(&b.pos),
@@ -372,5 +428,59 @@ fn rnea4_body(
             buf.f_f[i - 1] += rf;
             buf.f_n[i - 1] += r.mul(&fni) + buf.p[i].cross(&rf);
         }
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    /// Against the standard library on a dense grid over ±40 rad, at the multiples of π/4 (the
+    /// reduction's boundaries) and their neighbours, and past the reduced range.
+    #[test]
+    fn four_lane_sin_cos_matches_the_standard_library() {
+        let mut xs: Vec<f64> = (-400_000..=400_000).map(|i| i as f64 * 1e-4).collect();
+        for k in -200..=200 {
+            let b = k as f64 * std::f64::consts::FRAC_PI_4;
+            xs.extend([b, b.next_up(), b.next_down(), b + 1e-9, b - 1e-9]);
+        }
+        xs.extend([
+            0.0,
+            -0.0,
+            1e-300,
+            3e4,
+            -7.5e4,
+            2e5,
+            -3e7,
+            f64::INFINITY,
+            f64::NAN,
+        ]);
+        while xs.len() % LANES != 0 {
+            xs.push(0.5);
+        }
+        let mut worst = 0.0f64;
+        for ch in xs.chunks(LANES) {
+            let (s, c) = sin_cos4(X([ch[0], ch[1], ch[2], ch[3]]));
+            for l in 0..LANES {
+                let (es, ec) = ch[l].sin_cos();
+                if !ch[l].is_finite() {
+                    assert!(s.0[l].is_nan() && c.0[l].is_nan());
+                    continue;
+                }
+                let e = (s.0[l] - es).abs().max((c.0[l] - ec).abs());
+                worst = worst.max(e);
+                assert!(
+                    e <= 1e-15,
+                    "x = {}: ({}, {}) against ({es}, {ec})",
+                    ch[l],
+                    s.0[l],
+                    c.0[l]
+                );
+            }
+        }
+        assert!(
+            worst > 0.0,
+            "an exact match everywhere would mean the test compares a function with itself"
+        );
     }
 }
