@@ -221,7 +221,7 @@ const SINCOS_RANGE: f64 = 1e5;
 /// standard library's (tested on a dense grid and at the quadrant boundaries).
 #[inline(always)]
 pub(crate) fn sin_cos4(x: X) -> (X, X) {
-    if x.0.iter().any(|v| !(v.abs() <= SINCOS_RANGE)) {
+    if !x.0.iter().all(|v| v.abs() <= SINCOS_RANGE) {
         let mut s = X::default();
         let mut c = X::default();
         for l in 0..LANES {
@@ -455,15 +455,15 @@ mod tests {
             f64::INFINITY,
             f64::NAN,
         ]);
-        while xs.len() % LANES != 0 {
+        while !xs.len().is_multiple_of(LANES) {
             xs.push(0.5);
         }
         let mut worst = 0.0f64;
         for ch in xs.chunks(LANES) {
             let (s, c) = sin_cos4(X([ch[0], ch[1], ch[2], ch[3]]));
-            for l in 0..LANES {
-                let (es, ec) = ch[l].sin_cos();
-                if !ch[l].is_finite() {
+            for (l, &x) in ch.iter().enumerate() {
+                let (es, ec) = x.sin_cos();
+                if !x.is_finite() {
                     assert!(s.0[l].is_nan() && c.0[l].is_nan());
                     continue;
                 }
@@ -471,8 +471,7 @@ mod tests {
                 worst = worst.max(e);
                 assert!(
                     e <= 1e-15,
-                    "x = {}: ({}, {}) against ({es}, {ec})",
-                    ch[l],
+                    "x = {x}: ({}, {}) against ({es}, {ec})",
                     s.0[l],
                     c.0[l]
                 );
