@@ -23,9 +23,11 @@ M="--basis 40 --inducing 4250 --components 100"
 [ -f "$OUT/fixed.tomp" ] || $T train --dataset "$OUT/ds" $M --out "$OUT/fixed.tomp"
 [ -f "$OUT/nominal.tomp" ] || $T train --dataset "$OUT/nominal-ds" $M --out "$OUT/nominal.tomp"
 # Fig. 2: MI, entropy and random subsets of the full enumeration against it (2,025 test queries;
-# the optimal reference is solved once and cached in ref.json).
+# the optimal reference is solved once and cached in ref.json); every model with the full model's
+# encoding, size and hyperparameters, so that they differ only in their data.
 $T sweep --scenario $S --dataset "$OUT/ds" --reference "$OUT/ref.json" --test-queries 2025 \
-  --counts 8,12,16,20,24,28,31,36,40,48,56 --full-model "$OUT/fixed.tomp" --out "$OUT/sweep.json"
+  --counts 8,12,16,20,24,28,31,36,40,48,56 --full-model "$OUT/fixed.tomp" $M \
+  --hyper-from "$OUT/fixed.report.json" --out "$OUT/sweep.json"
 # Table 1, Ruckig baseline (Fig. 4, 5), warm start, outside-the-box queries.
 $T eval --scenario $S --model "$OUT/fixed.tomp" --nominal-model "$OUT/nominal.tomp" \
   --test-queries 2025 --reference "$OUT/ref.json" --ruckig --warm-start 100 --outside 100 \
