@@ -707,7 +707,7 @@ fn grid_values(
 /// The AVX2 kernel of [`grid_values`]: one 4-wide accumulator per row, the weights loaded once
 /// per chunk for the four rows of two nodes. Written with intrinsics because the compiler
 /// vectorises the portable body across the four rows instead (a transpose per chunk, measured:
-/// 62 k instructions per grid of 257 nodes at M = 40 against 14 k here).
+/// 62 k instructions per grid of 257 nodes at M = 40 against 27 k here, callgrind).
 #[cfg(target_arch = "x86_64")]
 #[target_feature(enable = "avx2,fma")]
 unsafe fn grid_values_fma(

@@ -7,7 +7,8 @@
 //! 4-wide vector operation (AVX2 where the CPU has it, checked at run time; two SSE2 halves
 //! otherwise). The arithmetic is the scalar algorithm's, operation for operation, without fused
 //! multiply-adds, so each lane equals [`crate::rnea`] of its state up to the summation order of a
-//! few 3 x 3 products (tested to 1e-12 relative). `sin`/`cos` are the standard library's, per lane.
+//! few 3 x 3 products and a sine and cosine of four lanes ([`sin_cos4`], within 1e-15 of the standard
+//! library's) (tested to 1e-12 relative).
 //!
 //! Written by hand: `std::simd` is not stable, and nalgebra's SIMD scalars (simba's `AutoSimd`)
 //! would need the whole model in lane types; four plain `[f64; 4]` lanes are what LLVM vectorises.
