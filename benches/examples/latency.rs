@@ -13,7 +13,10 @@
 //! ([`tomp_planner::TrainedModel::keep_components`]; `-` keeps them all), `RAMP` sets
 //! [`tomp_planner::PlanSettings::slowdown_ramp`] (0: uniform time scaling only). Prints one JSON
 //! object: all calls, then the learned plans and the optimal fallback's separately, and the five
-//! slowest calls (query index, repetition).
+//! slowest calls (query index, repetition), and what the learned plans did on average
+//! ([`tomp_planner::PlanWork`]: all of them, the slowest 10 % and 1 %). With the environment
+//! variable `TOMP_LATENCY_DURATIONS=FILE` it also writes the plan durations of the first
+//! repetition (JSON array, `null` for an error), to compare two builds plan by plan.
 
 use std::time::Instant;
 use tomp_planner::clock::thread_cpu_time;
@@ -86,6 +89,10 @@ fn main() -> Result<(), Box<dyn std::error::Error>> {
         (0, 0, 0, 0, 0, 0);
     // (thread CPU, query index, repetition) of every call, for the slowest ones.
     let mut calls: Vec<(f64, usize, usize)> = Vec::new();
+    // (thread CPU, work) of every learned call, for what the slow ones did.
+    let mut works: Vec<(f64, tomp_planner::PlanWork)> = Vec::new();
+    // Durations of the first repetition (NaN: an error), written to `TOMP_LATENCY_DURATIONS`.
+    let mut durations = Vec::new();
     for rep in 0..reps {
         for (qi, input) in inputs.iter().enumerate() {
             let (c0, w0) = (thread_cpu_time(), Instant::now());
@@ -96,12 +103,16 @@ fn main() -> Result<(), Box<dyn std::error::Error>> {
             calls.push((c, qi, rep));
             match (&r, out.source) {
                 (Ok(()), Source::Optimal) => fallback_cpu.push(c),
-                (Ok(()), _) => learned_cpu.push(c),
+                (Ok(()), _) => {
+                    learned_cpu.push(c);
+                    works.push((c, out.work));
+                }
                 _ => {}
             }
             if rep > 0 {
                 continue;
             }
+            durations.push(if r.is_ok() { out.duration } else { f64::NAN });
             match r {
                 Err(_) => errors += 1,
                 Ok(()) => {
@@ -114,6 +125,9 @@ fn main() -> Result<(), Box<dyn std::error::Error>> {
                 }
             }
         }
+    }
+    if let Ok(path) = std::env::var("TOMP_LATENCY_DURATIONS") {
+        std::fs::write(&path, serde_json::to_string(&durations)?)?;
     }
     for v in [&mut cpu, &mut wall, &mut learned_cpu, &mut fallback_cpu] {
         v.sort_by(f64::total_cmp);
@@ -135,7 +149,28 @@ fn main() -> Result<(), Box<dyn std::error::Error>> {
             "calls": v.len(),
         })
     };
+    // Mean work of the learned calls by latency band: all, the slowest 10 % and 1 %.
+    works.sort_by(|a, b| b.0.total_cmp(&a.0));
+    let band = |frac: f64| {
+        let n = ((works.len() as f64 * frac).ceil() as usize).clamp(1, works.len().max(1));
+        let w = &works[..n.min(works.len())];
+        let mean = |f: &dyn Fn(&tomp_planner::PlanWork) -> u32| {
+            w.iter().map(|(_, x)| f64::from(f(x))).sum::<f64>() / w.len().max(1) as f64
+        };
+        serde_json::json!({
+            "calls": w.len(),
+            "cpu_us": w.iter().map(|x| x.0).sum::<f64>() / w.len().max(1) as f64,
+            "decodes": mean(&|x| x.decodes),
+            "integrations": mean(&|x| x.integrations),
+            "corrections": mean(&|x| x.corrections),
+            "between_checks": mean(&|x| x.between_checks),
+            "dynamics_states": mean(&|x| x.dynamics_states),
+        })
+    };
+    let work =
+        serde_json::json!({"all": band(1.0), "slowest_10pc": band(0.1), "slowest_1pc": band(0.01)});
     let report = serde_json::json!({
+        "work": work,
         "model": model,
         "queries": inputs.len(),
         "reps": reps,

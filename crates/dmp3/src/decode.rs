@@ -120,6 +120,56 @@ pub struct DecodeScratch {
     f_right: Vec<f64>,
     /// Last normalised time asked for.
     last_s: f64,
+    /// The forced grid intervals already integrated for the primitive in `key`: interval `k`'s
+    /// right node (`[e, e', e'', e''']`, derivative-major, then the forcing), `5 J` values each.
+    /// The grid does not depend on the time scaling, the warp or the output rate, so a re-decode
+    /// of the same primitive at another of them samples it again without integrating.
+    grid: Vec<f64>,
+    /// Valid intervals in `grid` (they are integrated in order from node 0).
+    grid_len: usize,
+    /// What `grid` was integrated for.
+    key: GridKey,
+    /// Whether the current decode started from a grid integrated before.
+    reused: bool,
+    /// Whether to keep the integrated grid (off for one-off and stepwise decodes, which would
+    /// only pay for the copy and its allocation).
+    cache: bool,
+}
+
+/// What an integrated grid depends on: the codec and the primitive (bit for bit).
+#[derive(Debug, Clone, Default)]
+struct GridKey {
+    dmp: u64,
+    duration: u64,
+    y_init: Vec<f64>,
+    goal: Vec<f64>,
+    weights: Vec<f64>,
+}
+
+impl GridKey {
+    fn matches(&self, dmp: &Dmp, prim: &Primitive) -> bool {
+        let same = |a: &[f64], b: &[f64]| {
+            a.len() == b.len() && a.iter().zip(b).all(|(x, y)| x.to_bits() == y.to_bits())
+        };
+        self.dmp == dmp.id
+            && self.duration == prim.duration.to_bits()
+            && same(&self.y_init, &prim.y_init)
+            && same(&self.goal, &prim.goal)
+            && same(&self.weights, &prim.weights.data)
+    }
+
+    fn set(&mut self, dmp: &Dmp, prim: &Primitive) {
+        self.dmp = dmp.id;
+        self.duration = prim.duration.to_bits();
+        for (k, v) in [
+            (&mut self.y_init, &prim.y_init),
+            (&mut self.goal, &prim.goal),
+            (&mut self.weights, &prim.weights.data),
+        ] {
+            k.clear();
+            k.extend_from_slice(v);
+        }
+    }
 }
 
 impl DecodeScratch {
@@ -139,7 +189,26 @@ impl DecodeScratch {
             f_left: Vec::with_capacity(n_joints),
             f_right: Vec::with_capacity(n_joints),
             last_s: 0.0,
+            grid: Vec::new(),
+            grid_len: 0,
+            key: GridKey::default(),
+            reused: false,
+            cache: true,
         }
+    }
+
+    /// A scratch that integrates every decode afresh (no grid kept).
+    fn uncached(n_joints: usize) -> Self {
+        Self {
+            cache: false,
+            ..Self::new(n_joints)
+        }
+    }
+
+    /// Whether the last decode re-sampled a grid integrated by an earlier decode of the same
+    /// primitive (with this codec) instead of integrating it.
+    pub fn reused_grid(&self) -> bool {
+        self.reused
     }
 
     /// Starts a decode of `prim` (checked against `dmp`) at rest at `y_init`.
@@ -162,6 +231,13 @@ impl DecodeScratch {
         self.tr = Transition::new(&self.gains, 1.0 / dmp.settings.rk4_steps as f64);
         self.theta = tau * prim.duration;
         self.dt = dt;
+        self.reused = self.cache && self.grid_len > 0 && self.key.matches(dmp, prim);
+        if !self.reused {
+            self.grid_len = 0;
+            if self.cache {
+                self.key.set(dmp, prim);
+            }
+        }
         self.reset(dmp, prim);
         Ok(())
     }
@@ -192,6 +268,13 @@ impl DecodeScratch {
         let m = dmp.n_basis();
         let n = dmp.settings.rk4_steps;
         let k = self.node;
+        let width = 5 * nj;
+        if k < self.grid_len {
+            let g = &self.grid[k * width..(k + 1) * width];
+            self.right.copy_from_slice(&g[..4 * nj]);
+            self.f_right.copy_from_slice(&g[4 * nj..]);
+            return;
+        }
         if k < n {
             let (mlo, mhi) = dmp.mid_range[k];
             let (nlo, nhi) = dmp.node_range[k + 1];
@@ -203,6 +286,12 @@ impl DecodeScratch {
                 let fm = kj * dot(mid, &w[mlo..mhi]);
                 let fe = kj * dot(end, &w[nlo..nhi]);
                 self.step_joint(j, fm, fe);
+            }
+            if self.cache && k == self.grid_len {
+                self.grid.truncate(k * width);
+                self.grid.extend_from_slice(&self.right);
+                self.grid.extend_from_slice(&self.f_right);
+                self.grid_len += 1;
             }
         } else {
             for j in 0..nj {
@@ -372,7 +461,7 @@ impl<'a> Decoder<'a> {
     /// Starts a decode of `prim` at rest at `y_init` with time scaling `tau` and control period
     /// `dt` (used by [`Decoder::step`]).
     pub fn new(dmp: &'a Dmp, prim: &'a Primitive, dt: f64, tau: f64) -> Result<Self, Error> {
-        let mut state = DecodeScratch::new(prim.n_joints());
+        let mut state = DecodeScratch::uncached(prim.n_joints());
         state.init(dmp, prim, dt, tau)?;
         Ok(Self { dmp, prim, state })
     }
@@ -450,7 +539,7 @@ impl Dmp {
         opts: &DecodeOptions,
         out: &mut Trajectory,
     ) -> Result<(), Error> {
-        let mut scratch = DecodeScratch::new(prim.n_joints());
+        let mut scratch = DecodeScratch::uncached(prim.n_joints());
         self.decode_into_with(prim, opts, out, &mut scratch)
     }
 

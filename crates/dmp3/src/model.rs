@@ -286,7 +286,14 @@ pub struct Dmp {
     pub(crate) mid_range: Vec<(usize, usize)>,
     /// Responses for the duration-independent time scale.
     pub(crate) fixed: Option<Response>,
+    /// Identity of this codec (unique per [`Dmp::new`], kept by clones, which are identical and
+    /// immutable): a [`crate::DecodeScratch`] reuses an integrated grid only for the codec that
+    /// made it.
+    pub(crate) id: u64,
 }
+
+/// Source of [`Dmp`] identities.
+static NEXT_DMP_ID: std::sync::atomic::AtomicU64 = std::sync::atomic::AtomicU64::new(1);
 
 impl Dmp {
     /// Builds the codec (validates the settings, tabulates the basis on the RK4 grid and, for
@@ -317,6 +324,7 @@ impl Dmp {
             node_range,
             mid_range,
             fixed: None,
+            id: NEXT_DMP_ID.fetch_add(1, std::sync::atomic::Ordering::Relaxed),
         };
         if settings.time_scale == TimeScale::Duration {
             let r = dmp.compute_response(settings.p)?;

@@ -20,7 +20,13 @@ pub(crate) struct Between {
     pub excursion_joint: usize,
     /// Its position (rad).
     pub excursion_value: f64,
+    /// The interval (between samples `interval` and `interval + 1`) of the torque peak, or of
+    /// the velocity peak when that is over its limit and the torque is not.
+    pub interval: usize,
 }
+
+/// Intervals on each side of the last peak that [`Planner::between_samples_probe`] checks.
+pub(crate) const PROBE_WINDOW: usize = 2;
 
 impl Planner {
     pub(crate) fn check_input(&self, input: &PlanInput) -> Result<(), PlanError> {
@@ -115,6 +121,7 @@ impl Planner {
         use tomp_dynamics::LANES;
         let d = self.model.dof;
         let k = s.dec.times.len();
+        s.work.dynamics_states += k as u32;
         tau.clear();
         tau.resize(k * d, 0.0);
         // Four samples per RNEA pass (`rnea4`), the last few one by one.
@@ -200,13 +207,48 @@ impl Planner {
     /// joint, peak velocity utilisation, worst position excursion beyond a limit in rad with its
     /// joint and value).
     pub(crate) fn between_samples_check(&self, s: &mut PlanScratch) -> Between {
+        let k = s.dec.times.len();
+        let mut b = Between::default();
+        self.check_intervals(s, 0..k.saturating_sub(1), None, &mut b);
+        b
+    }
+
+    /// Whether the check between the samples finds a state over `allowed` torque or over a
+    /// velocity limit in the intervals within [`PROBE_WINDOW`] of `interval` (where the last
+    /// check found its peak): a cheap first look after a re-scaling, which stops at the first
+    /// state over. Only [`Planner::between_samples_check`] can pass a plan.
+    pub(crate) fn between_samples_probe(
+        &self,
+        s: &mut PlanScratch,
+        interval: usize,
+        allowed: f64,
+    ) -> Option<Between> {
+        let n = s.dec.times.len().saturating_sub(1);
+        let lo = interval.saturating_sub(PROBE_WINDOW).min(n);
+        let hi = (interval + PROBE_WINDOW + 1).min(n);
+        let mut b = Between::default();
+        self.check_intervals(s, lo..hi, Some(allowed), &mut b)
+            .then_some(b)
+    }
+
+    /// The between-samples check of the intervals `range` (interval `i` lies between samples
+    /// `i` and `i + 1`) into `b`; with `stop = Some(allowed)` it returns `true` as soon as a
+    /// batch of states has one over `allowed` torque or a velocity limit (`b` then holds what was
+    /// seen so far), otherwise `false` after the whole range.
+    fn check_intervals(
+        &self,
+        s: &mut PlanScratch,
+        range: std::ops::Range<usize>,
+        stop: Option<f64>,
+        b: &mut Between,
+    ) -> bool {
         let d = self.model.dof;
         let k = s.dec.times.len();
         let rate = self.settings.check_rate_hz;
-        let mut b = Between::default();
         if rate <= 0.0 || k < 2 {
-            return b;
+            return false;
         }
+        s.work.between_checks += 1;
         let PlanScratch {
             dec,
             full,
@@ -215,6 +257,7 @@ impl Planner {
             fine_qd,
             fine_qdd,
             fine_tau,
+            work,
             ..
         } = s;
         use tomp_dynamics::LANES;
@@ -225,6 +268,7 @@ impl Planner {
         fine_tau.resize(LANES * d, 0.0);
         let mut filled = 0;
         let mut flush = |filled: usize,
+                         interval: usize,
                          b: &mut Between,
                          fine_q: &[f64],
                          fine_qd: &[f64],
@@ -250,9 +294,15 @@ impl Planner {
                     let (q, qd) = (fine_q[l * d + j], fine_qd[l * d + j]);
                     let u = fine_tau[l * d + j].abs() / self.tau_max[j];
                     if u > b.peak {
-                        (b.peak, b.joint) = (u, j);
+                        (b.peak, b.joint, b.interval) = (u, j, interval);
                     }
-                    b.vpeak = b.vpeak.max(qd.abs() / self.qd_max[j]);
+                    let v = qd.abs() / self.qd_max[j];
+                    if v > b.vpeak {
+                        b.vpeak = v;
+                        if v > 1.0 && b.peak <= 1.0 {
+                            b.interval = interval;
+                        }
+                    }
                     let (lo, hi) = (self.robot.lower[j], self.robot.upper[j]);
                     let ex = (lo - q).max(q - hi);
                     if ex > b.excursion {
@@ -260,8 +310,11 @@ impl Planner {
                     }
                 }
             }
+            stop.is_some_and(|a| b.peak > a || b.vpeak > 1.0)
         };
-        for i in 0..k - 1 {
+        let mut cur = range.start;
+        for i in range {
+            cur = i;
             let (t0, t1) = (dec.times[i], dec.times[i + 1]);
             let m = ((t1 - t0) * rate - 1e-9).ceil().max(1.0) as usize;
             let (a, c) = (i * d..(i + 1) * d, (i + 1) * d..(i + 2) * d);
@@ -280,14 +333,16 @@ impl Planner {
                     ),
                 );
                 filled += 1;
+                work.dynamics_states += 1;
                 if filled == LANES {
-                    flush(filled, &mut b, fine_q, fine_qd, fine_qdd, fine_tau);
+                    if flush(filled, i, b, fine_q, fine_qd, fine_qdd, fine_tau) {
+                        return true;
+                    }
                     filled = 0;
                 }
             }
         }
-        flush(filled, &mut b, fine_q, fine_qd, fine_qdd, fine_tau);
-        b
+        flush(filled, cur, b, fine_q, fine_qd, fine_qdd, fine_tau)
     }
 
     /// The joint-limit error of a position excursion found between the samples.

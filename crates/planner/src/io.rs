@@ -84,6 +84,24 @@ pub enum Source {
     AtRest,
 }
 
+/// How much work a plan took: what a slow plan spent its time on (counted by
+/// [`crate::Planner::plan_into`] as it goes; the optimal fallback's own iterations are not
+/// included).
+#[derive(Clone, Copy, Debug, Default, PartialEq, Eq, Serialize, Deserialize)]
+pub struct PlanWork {
+    /// DMP³ decodes at the control rate.
+    pub decodes: u32,
+    /// Of those, the ones that integrated the primitive's grid (the others changed only the
+    /// time scaling or the warp and re-sampled the grid already integrated).
+    pub integrations: u32,
+    /// Weight corrections solved (path, speed, torque: one least-squares solve each).
+    pub corrections: u32,
+    /// Passes of the check between the samples at the check rate.
+    pub between_checks: u32,
+    /// States whose inverse dynamics (full RNEA) was evaluated, in all checks.
+    pub dynamics_states: u32,
+}
+
 /// Result of a plan (Ruckig's `OutputParameter`): the trajectory and how it was obtained.
 #[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
 pub struct PlanOutput {
@@ -141,6 +159,9 @@ pub struct PlanOutput {
     pub warnings: Warnings,
     /// Wall time of the plan (µs).
     pub calculation_duration: f64,
+    /// What the plan took (decodes, corrections, checks).
+    #[serde(default)]
+    pub work: PlanWork,
 }
 
 impl PlanOutput {

@@ -129,7 +129,7 @@ mod trajectory;
 
 pub use error::PlanError;
 pub use file::ModelHeader;
-pub use io::{PlanInput, PlanOutput, Source, Warnings};
+pub use io::{PlanInput, PlanOutput, PlanWork, Source, Warnings};
 pub use model::{OutputBasis, RobotSpec, TrainedModel};
 pub use planner::{PlanScratch, Planner};
 pub use settings::{Fallback, NoveltyMode, PlanSettings, TimeScaling};

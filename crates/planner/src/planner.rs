@@ -2,7 +2,7 @@
 
 use crate::error::PlanError;
 use crate::file::ModelHeader;
-use crate::io::{PlanInput, PlanOutput, Source, Warnings};
+use crate::io::{PlanInput, PlanOutput, PlanWork, Source, Warnings};
 use crate::model::TrainedModel;
 use crate::scaling::TorqueSplit;
 use crate::settings::*;
@@ -56,6 +56,8 @@ pub struct PlanScratch {
     pub(crate) warp: TimeWarp,
     /// Segments one pass of the local slow-down is adding.
     pub(crate) pending: Vec<tomp_dmp3::WarpSegment>,
+    /// What the current plan has done so far.
+    pub(crate) work: PlanWork,
 }
 
 impl PlanScratch {
@@ -235,6 +237,7 @@ impl Planner {
             fallback: crate::fallback::FallbackScratch::default(),
             warp: TimeWarp::with_capacity(WARP_CAPACITY),
             pending: Vec::with_capacity(crate::slowdown::MAX_CLUSTERS + 1),
+            work: PlanWork::default(),
             dec: tomp_dmp3::Trajectory {
                 n_joints: d,
                 times: reserve(cap),
@@ -287,6 +290,7 @@ impl Planner {
             duration_std: None,
             warnings: Warnings::default(),
             calculation_duration: 0.0,
+            work: PlanWork::default(),
         }
     }
 
@@ -325,8 +329,10 @@ impl Planner {
             tau,
             tail: 0.0,
         };
+        s.work.decodes += 1;
         self.dmp
             .decode_warped_into_with(prim, &opts, &s.warp, &mut s.dec, &mut s.dec_scratch)?;
+        s.work.integrations += u32::from(!s.dec_scratch.reused_grid());
         Ok(())
     }
 
@@ -422,6 +428,21 @@ impl Planner {
         out: &mut PlanOutput,
     ) -> Result<(), PlanError> {
         let start = Instant::now();
+        s.work = PlanWork::default();
+        let r = self.plan_checked(input, s, out);
+        out.work = s.work;
+        r?;
+        out.calculation_duration = start.elapsed().as_secs_f64() * 1e6;
+        Ok(())
+    }
+
+    /// [`Planner::plan_into`] without its clock and work record.
+    fn plan_checked(
+        &self,
+        input: &PlanInput,
+        s: &mut PlanScratch,
+        out: &mut PlanOutput,
+    ) -> Result<(), PlanError> {
         self.check_input(input)?;
         let d = self.model.dof;
         let st = &self.settings;
@@ -451,7 +472,6 @@ impl Planner {
             }
             self.plan_optimal(input, &payload, e.to_string(), s, out)?;
         }
-        out.calculation_duration = start.elapsed().as_secs_f64() * 1e6;
         Ok(())
     }
 
@@ -583,6 +603,7 @@ impl Planner {
                     return Err(e);
                 }
             }
+            s.work.corrections += 1;
             let r = self.dmp.keep_within_with(
                 &mut out.primitive,
                 &PathLimits {
@@ -626,6 +647,7 @@ impl Planner {
                 s.backup.clear();
                 s.backup.extend_from_slice(&out.primitive.weights.data);
                 let speed = (vpeak <= 1.0 + st.max_speed_correction).then_some(&self.qd_max[..]);
+                s.work.corrections += 1;
                 self.dmp.keep_within_with(
                     &mut out.primitive,
                     &PathLimits {
@@ -706,6 +728,11 @@ impl Planner {
             }
             scale = (scale * (1.0 + 2.0 * st.scaling_tolerance).max(1.002)).min(s_max);
             self.decode(&out.primitive, scale, s)?;
+            // A state still over near the last peak: no need to look further at this factor.
+            if let Some(b) = self.between_samples_probe(s, fine.interval, allowed) {
+                fine = b;
+                continue;
+            }
             (peak, joint, vpeak) = self.full_check(s, &mut out.trajectory.tau);
             fine = self.between_samples_check(s);
         }
