@@ -125,8 +125,10 @@ pub struct DecodeScratch {
     /// The grid does not depend on the time scaling, the warp or the output rate, so a re-decode
     /// of the same primitive at another of them samples it again without integrating.
     grid: Vec<f64>,
-    /// Valid intervals in `grid` (they are integrated in order from node 0).
+    /// Valid intervals in `grid` (all forced ones, or none).
     grid_len: usize,
+    /// Workspace of the grid integration.
+    grid_buffers: crate::grid::GridBuffers,
     /// What `grid` was integrated for.
     key: GridKey,
     /// Whether the current decode started from a grid integrated before.
@@ -191,6 +193,7 @@ impl DecodeScratch {
             last_s: 0.0,
             grid: Vec::new(),
             grid_len: 0,
+            grid_buffers: Default::default(),
             key: GridKey::default(),
             reused: false,
             cache: true,
@@ -259,6 +262,22 @@ impl DecodeScratch {
         self.node = 0;
         self.cycle = 0;
         self.last_s = 0.0;
+        if self.cache && self.grid_len == 0 {
+            crate::grid::integrate_grid(
+                dmp,
+                prim,
+                &crate::grid::GridInputs {
+                    kappa: &self.kappa,
+                    gains: &self.gains,
+                    tr: &self.tr,
+                    left: &self.left,
+                    f_left: &self.f_left,
+                },
+                &mut self.grid_buffers,
+                &mut self.grid,
+            );
+            self.grid_len = dmp.settings.rk4_steps;
+        }
         self.integrate_right(dmp, prim);
     }
 
@@ -286,12 +305,6 @@ impl DecodeScratch {
                 let fm = kj * dot(mid, &w[mlo..mhi]);
                 let fe = kj * dot(end, &w[nlo..nhi]);
                 self.step_joint(j, fm, fe);
-            }
-            if self.cache && k == self.grid_len {
-                self.grid.truncate(k * width);
-                self.grid.extend_from_slice(&self.right);
-                self.grid.extend_from_slice(&self.f_right);
-                self.grid_len += 1;
             }
         } else {
             for j in 0..nj {
@@ -407,32 +420,36 @@ impl DecodeScratch {
         let de = [1.0 / sc[1], 1.0 / sc[2], 1.0 / sc[3]];
         let warped = sdd != 0.0 || sddd != 0.0;
         let phys = [de[0] * sd, de[1] * sd * sd, de[2] * sd * sd * sd];
+        // Joint by joint the same expressions as one joint at a time (bit for bit), written as
+        // loops over the joints (contiguous in the derivative-major node data) so that they run
+        // four joints per instruction.
+        let (l, r) = (&self.left[..4 * nj], &self.right[..4 * nj]);
+        let nd: [&[f64]; 8] = std::array::from_fn(|i| {
+            let k = i % 4;
+            let src = if i < 4 { l } else { r };
+            &src[k * nj..(k + 1) * nj]
+        });
+        let goal = &prim.goal[..nj];
+        let (q, qd, qdd, jerk) = (
+            &mut out.q[..nj],
+            &mut out.qd[..nj],
+            &mut out.qdd[..nj],
+            &mut out.jerk[..nj],
+        );
+        interp_joints(&hw[0], &sc, &nd, q);
+        interp_joints(&hw[1], &sc, &nd, qd);
+        interp_joints(&hw[2], &sc, &nd, qdd);
+        interp_joints(&hw[3], &sc, &nd, jerk);
         for j in 0..nj {
-            let mut data = [0.0; 8];
-            for k in 0..4 {
-                data[k] = self.left[k * nj + j] * sc[k];
-                data[4 + k] = self.right[k * nj + j] * sc[k];
-            }
-            let mut o = [0.0; 4];
-            for d in 0..4 {
-                let row = &hw[d];
-                o[d] = row[0] * data[0]
-                    + row[1] * data[1]
-                    + row[2] * data[2]
-                    + row[3] * data[3]
-                    + row[4] * data[4]
-                    + row[5] * data[5]
-                    + row[6] * data[6]
-                    + row[7] * data[7];
-            }
-            out.q[j] = prim.goal[j] + o[0];
-            out.qd[j] = o[1] * phys[0];
-            out.qdd[j] = o[2] * phys[1];
-            out.jerk[j] = o[3] * phys[2];
+            let (o1, o2) = (qd[j], qdd[j]);
+            q[j] += goal[j];
+            qd[j] = o1 * phys[0];
+            qdd[j] = o2 * phys[1];
+            jerk[j] *= phys[2];
             if warped {
-                let (e1, e2) = (o[1] * de[0], o[2] * de[1]);
-                out.qdd[j] += e1 * sdd;
-                out.jerk[j] += 3.0 * e2 * sd * sdd + e1 * sddd;
+                let (e1, e2) = (o1 * de[0], o2 * de[1]);
+                qdd[j] += e1 * sdd;
+                jerk[j] += 3.0 * e2 * sd * sdd + e1 * sddd;
             }
         }
         Ok(())
@@ -496,6 +513,26 @@ impl<'a> Decoder<'a> {
     /// returns its time (s). Continues past \(\tau T\) with the unforced (settling) motion.
     pub fn step(&mut self, out: SampleMut<'_>) -> Result<f64, Error> {
         self.state.step(self.dmp, self.prim, out)
+    }
+}
+
+/// `out[j] = sum_r row[r] (nd[r][j] sc[r % 4])` for every joint `j`, summed in the order of `r`
+/// (one septic Hermite derivative of all joints; `nd` holds the left node's four derivatives then the
+/// right node's, each over the joints).
+#[inline(always)]
+fn interp_joints(row: &[f64; 8], sc: &[f64; 4], nd: &[&[f64]; 8], out: &mut [f64]) {
+    let n = out.len();
+    let [a0, a1, a2, a3, b0, b1, b2, b3] = nd.map(|v| &v[..n]);
+    for j in 0..n {
+        // The first term starts the sum (0 + x would differ from x for x = -0).
+        out[j] = row[0] * (a0[j] * sc[0])
+            + row[1] * (a1[j] * sc[1])
+            + row[2] * (a2[j] * sc[2])
+            + row[3] * (a3[j] * sc[3])
+            + row[4] * (b0[j] * sc[0])
+            + row[5] * (b1[j] * sc[1])
+            + row[6] * (b2[j] * sc[2])
+            + row[7] * (b3[j] * sc[3]);
     }
 }
 

@@ -352,6 +352,7 @@
 mod decode;
 mod encode;
 mod error;
+mod grid;
 mod limits;
 mod model;
 pub mod profiles;

@@ -29,6 +29,8 @@ pub struct TorqueSplit {
     samples: usize,
     fric_buf: Vec<f64>,
     qd_buf: Vec<f64>,
+    /// Zero velocities and accelerations of the gravity pass (`LANES` states).
+    zeros: Vec<f64>,
 }
 
 impl TorqueSplit {
@@ -42,28 +44,58 @@ impl TorqueSplit {
             samples: 0,
             fric_buf: vec![0.0; nv],
             qd_buf: vec![0.0; nv],
+            zeros: vec![0.0; tomp_dynamics::LANES * nv],
         }
     }
 
     /// Fills the split for samples `q, qd, qdd` (row-major, `nv` per row). `rigid` must be the
-    /// robot model with friction switched off (payload set); `data` its workspace.
+    /// robot model with friction switched off (payload set); `data` its workspace. Four samples
+    /// per RNEA pass ([`tomp_dynamics::rnea4`]): the torque, then the gravity (zero velocity and
+    /// acceleration); the last few samples one by one.
     pub fn compute(&mut self, rigid: &Model, data: &mut Data, q: &[f64], qd: &[f64], qdd: &[f64]) {
+        use tomp_dynamics::LANES;
         debug_assert!(matches!(rigid.friction, Friction::Off));
         let n = self.nv;
         self.samples = q.len() / n;
-        self.inertial.clear();
-        self.gravity.clear();
+        let len = self.samples * n;
         self.velocity.clear();
         self.velocity.extend_from_slice(qd);
-        for k in 0..self.samples {
+        for v in [&mut self.inertial, &mut self.gravity] {
+            v.clear();
+            v.resize(len, 0.0);
+        }
+        self.zeros.clear();
+        self.zeros.resize(LANES * n, 0.0);
+        let batched = self.samples / LANES * LANES;
+        for k in (0..batched).step_by(LANES) {
+            let r = k * n..(k + LANES) * n;
+            tomp_dynamics::rnea4(
+                rigid,
+                data,
+                &q[r.clone()],
+                &qd[r.clone()],
+                &qdd[r.clone()],
+                &mut self.inertial[r.clone()],
+            );
+            tomp_dynamics::rnea4(
+                rigid,
+                data,
+                &q[r.clone()],
+                &self.zeros,
+                &self.zeros,
+                &mut self.gravity[r],
+            );
+        }
+        for k in batched..self.samples {
             let r = k * n..(k + 1) * n;
             let g = tomp_dynamics::gravity(rigid, data, &q[r.clone()]);
-            self.gravity.extend_from_slice(g);
-            let tau = tomp_dynamics::rnea(rigid, data, &q[r.clone()], &qd[r.clone()], &qdd[r]);
-            let base = k * n;
-            for j in 0..n {
-                self.inertial.push(tau[j] - self.gravity[base + j]);
-            }
+            self.gravity[r.clone()].copy_from_slice(g);
+            let tau =
+                tomp_dynamics::rnea(rigid, data, &q[r.clone()], &qd[r.clone()], &qdd[r.clone()]);
+            self.inertial[r].copy_from_slice(tau);
+        }
+        for (a, g) in self.inertial.iter_mut().zip(&self.gravity) {
+            *a -= g;
         }
     }
 
