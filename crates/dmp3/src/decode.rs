@@ -420,26 +420,25 @@ impl DecodeScratch {
         let de = [1.0 / sc[1], 1.0 / sc[2], 1.0 / sc[3]];
         let warped = sdd != 0.0 || sddd != 0.0;
         let phys = [de[0] * sd, de[1] * sd * sd, de[2] * sd * sd * sd];
-        // Joint by joint the same expressions as one joint at a time (bit for bit), written as
-        // loops over the joints (contiguous in the derivative-major node data) so that they run
-        // four joints per instruction.
-        let (l, r) = (&self.left[..4 * nj], &self.right[..4 * nj]);
-        let nd: [&[f64]; 8] = std::array::from_fn(|i| {
-            let k = i % 4;
-            let src = if i < 4 { l } else { r };
-            &src[k * nj..(k + 1) * nj]
-        });
         let goal = &prim.goal[..nj];
-        let (q, qd, qdd, jerk) = (
+        interp_all(
+            &hw,
+            &sc,
+            &self.left[..4 * nj],
+            &self.right[..4 * nj],
+            [
+                &mut out.q[..nj],
+                &mut out.qd[..nj],
+                &mut out.qdd[..nj],
+                &mut out.jerk[..nj],
+            ],
+        );
+        let [q, qd, qdd, jerk] = [
             &mut out.q[..nj],
             &mut out.qd[..nj],
             &mut out.qdd[..nj],
             &mut out.jerk[..nj],
-        );
-        interp_joints(&hw[0], &sc, &nd, q);
-        interp_joints(&hw[1], &sc, &nd, qd);
-        interp_joints(&hw[2], &sc, &nd, qdd);
-        interp_joints(&hw[3], &sc, &nd, jerk);
+        ];
         for j in 0..nj {
             let (o1, o2) = (qd[j], qdd[j]);
             q[j] += goal[j];
@@ -516,23 +515,81 @@ impl<'a> Decoder<'a> {
     }
 }
 
-/// `out[j] = sum_r row[r] (nd[r][j] sc[r % 4])` for every joint `j`, summed in the order of `r`
-/// (one septic Hermite derivative of all joints; `nd` holds the left node's four derivatives then the
-/// right node's, each over the joints).
-#[inline(always)]
-fn interp_joints(row: &[f64; 8], sc: &[f64; 4], nd: &[&[f64]; 8], out: &mut [f64]) {
-    let n = out.len();
-    let [a0, a1, a2, a3, b0, b1, b2, b3] = nd.map(|v| &v[..n]);
-    for j in 0..n {
-        // The first term starts the sum (0 + x would differ from x for x = -0).
-        out[j] = row[0] * (a0[j] * sc[0])
-            + row[1] * (a1[j] * sc[1])
-            + row[2] * (a2[j] * sc[2])
-            + row[3] * (a3[j] * sc[3])
-            + row[4] * (b0[j] * sc[0])
-            + row[5] * (b1[j] * sc[1])
-            + row[6] * (b2[j] * sc[2])
-            + row[7] * (b3[j] * sc[3]);
+/// The four septic Hermite derivatives of every joint: `out[d][j] = sum_r hw[d][r] x_r` with
+/// `x_r = node_r[j] sc[r % 4]`, summed in the order of `r`; `left` and `right` hold the two nodes'
+/// four derivatives, derivative-major over the joints.
+fn interp_all(
+    hw: &[[f64; 8]; 4],
+    sc: &[f64; 4],
+    left: &[f64],
+    right: &[f64],
+    out: [&mut [f64]; 4],
+) {
+    #[cfg(target_arch = "x86_64")]
+    if std::arch::is_x86_feature_detected!("avx2") {
+        // SAFETY: the CPU has the feature the function is compiled for (checked above).
+        unsafe { interp_all_avx2(hw, sc, left, right, out) };
+        return;
+    }
+    interp_all_body(hw, sc, left, right, out);
+}
+
+/// [`interp_all`] with the four derivatives of one joint in one register: per joint one vector
+/// product per node value instead of four scalar ones (the same operations lane by lane).
+#[cfg(target_arch = "x86_64")]
+#[target_feature(enable = "avx2")]
+unsafe fn interp_all_avx2(
+    hw: &[[f64; 8]; 4],
+    sc: &[f64; 4],
+    left: &[f64],
+    right: &[f64],
+    out: [&mut [f64]; 4],
+) {
+    use std::arch::x86_64::*;
+    let nj = out[0].len();
+    let col = |r: usize| _mm256_setr_pd(hw[0][r], hw[1][r], hw[2][r], hw[3][r]);
+    let h: [__m256d; 8] = std::array::from_fn(col);
+    let [q, qd, qdd, jerk] = out;
+    let mut o = [0.0f64; 4];
+    for j in 0..nj {
+        let x = |src: &[f64], k: usize| _mm256_set1_pd(src[k * nj + j] * sc[k]);
+        let mut acc = _mm256_mul_pd(h[0], x(left, 0));
+        for k in 1..4 {
+            acc = _mm256_add_pd(acc, _mm256_mul_pd(h[k], x(left, k)));
+        }
+        for k in 0..4 {
+            acc = _mm256_add_pd(acc, _mm256_mul_pd(h[4 + k], x(right, k)));
+        }
+        // SAFETY: `o` holds four values.
+        unsafe { _mm256_storeu_pd(o.as_mut_ptr(), acc) };
+        q[j] = o[0];
+        qd[j] = o[1];
+        qdd[j] = o[2];
+        jerk[j] = o[3];
+    }
+}
+
+/// The portable [`interp_all`]: joint rows, one derivative at a time.
+fn interp_all_body(
+    hw: &[[f64; 8]; 4],
+    sc: &[f64; 4],
+    left: &[f64],
+    right: &[f64],
+    out: [&mut [f64]; 4],
+) {
+    for (row, o) in hw.iter().zip(out) {
+        let nj = o.len();
+        for (j, o) in o.iter_mut().enumerate() {
+            // The first term starts the sum (0 + x would differ from x for x = -0).
+            let mut acc = row[0] * (left[j] * sc[0]);
+            for k in 1..4 {
+                acc += row[k] * (left[k * nj + j] * sc[k]);
+            }
+            for k in 0..4 {
+                acc += row[4 + k] * (right[k * nj + j] * sc[k]);
+            }
+            *o = acc;
+        }
     }
 }
 
@@ -660,5 +717,41 @@ impl Dmp {
             ..*opts
         };
         self.sample_all(prim, &stretched, Some(warp), out, scratch)
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    /// The AVX2 and the portable Hermite evaluation give the same bits (on a CPU with AVX2).
+    #[test]
+    fn the_portable_and_the_avx2_hermite_agree_bit_for_bit() {
+        for nj in [1, 2, 6, 7] {
+            let val = |i: usize| ((i * 7919 % 1013) as f64 - 506.0) * 1.7e-3;
+            let left: Vec<f64> = (0..4 * nj).map(val).collect();
+            let right: Vec<f64> = (0..4 * nj).map(|i| val(i + 31)).collect();
+            let sc = [1.0, 0.25, 0.0625, 0.015625 * 1.1];
+            for theta in [0.0, 0.13, 0.5, 0.97, 1.0] {
+                let hw = hermite(theta);
+                let mut a = vec![vec![0.0; nj]; 4];
+                let mut b = vec![vec![0.0; nj]; 4];
+                let [a0, a1, a2, a3] = &mut a[..] else {
+                    unreachable!()
+                };
+                interp_all_body(&hw, &sc, &left, &right, [a0, a1, a2, a3]);
+                let [b0, b1, b2, b3] = &mut b[..] else {
+                    unreachable!()
+                };
+                interp_all(&hw, &sc, &left, &right, [b0, b1, b2, b3]);
+                let bits = |v: &[Vec<f64>]| {
+                    v.iter()
+                        .flat_map(|r| r.iter().map(|x| x.to_bits()))
+                        .collect::<Vec<_>>()
+                };
+                assert!(a.iter().flatten().any(|x| x.abs() > 1e-6));
+                assert_eq!(bits(&a), bits(&b), "{nj} joints, theta {theta}");
+            }
+        }
     }
 }
