@@ -235,7 +235,8 @@ pub(crate) fn sin_cos4(x: X) -> (X, X) {
     const PIO2_2: f64 = 6.077_100_506_303_966e-11;
     const PIO2_3: f64 = 2.022_266_248_795_950_6e-21;
     const TWO_OVER_PI: f64 = std::f64::consts::FRAC_2_PI;
-    let k = X(x.0.map(|v| (v * TWO_OVER_PI).round()));
+    // Ties to even (one instruction for all lanes); either neighbour of a tie reduces correctly.
+    let k = X(x.0.map(|v| (v * TWO_OVER_PI).round_ties_even()));
     let r = ((x - k * PIO2_1) - k * PIO2_2) - k * PIO2_3;
     let z = r * r;
     // sin r = r (1 - z/3! + z²/5! - ...), cos r = 1 - z/2! + z²/4! - ..., Horner from the top.
@@ -257,17 +258,26 @@ pub(crate) fn sin_cos4(x: X) -> (X, X) {
     }
     let sr = r * ps;
     let cr = pc;
-    let mut s = X::default();
-    let mut c = X::default();
-    for l in 0..LANES {
-        let (sl, cl) = (sr.0[l], cr.0[l]);
-        (s.0[l], c.0[l]) = match (k.0[l] as i64).rem_euclid(4) {
-            0 => (sl, cl),
-            1 => (cl, -sl),
-            2 => (-sl, -cl),
-            _ => (-cl, sl),
+    // Quadrant k mod 4 (exact in floating point: |k| < 2^19), selected without branches so that
+    // the lanes stay in one register: odd quadrants swap sine and cosine, quadrants 2 and 3
+    // negate the sine, 1 and 2 the cosine.
+    let q: [f64; LANES] = std::array::from_fn(|l| k.0[l] - 4.0 * (k.0[l] * 0.25).floor());
+    let s = X(std::array::from_fn(|l| {
+        let v = if q[l] == 1.0 || q[l] == 3.0 {
+            cr.0[l]
+        } else {
+            sr.0[l]
         };
-    }
+        if q[l] >= 2.0 { -v } else { v }
+    }));
+    let c = X(std::array::from_fn(|l| {
+        let v = if q[l] == 1.0 || q[l] == 3.0 {
+            sr.0[l]
+        } else {
+            cr.0[l]
+        };
+        if q[l] == 1.0 || q[l] == 2.0 { -v } else { v }
+    }));
     (s, c)
 }
 
