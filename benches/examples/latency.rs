@@ -164,6 +164,8 @@ fn main() -> Result<(), Box<dyn std::error::Error>> {
             "integrations": mean(&|x| x.integrations),
             "corrections": mean(&|x| x.corrections),
             "between_checks": mean(&|x| x.between_checks),
+            "full_checks": mean(&|x| x.full_checks),
+            "splits": mean(&|x| x.splits),
             "dynamics_states": mean(&|x| x.dynamics_states),
         })
     };

@@ -175,6 +175,49 @@ impl GridKey {
 }
 
 impl DecodeScratch {
+    /// Joint `j`'s position and velocity at the RK4 grid nodes, `[e_k, e'_k]` for k = 0..=N
+    /// (normalised time, before adding the goal; the layout of the limit correction's scan grid),
+    /// when this scratch holds the integrated grid of that joint of `prim` with codec `dmp`
+    /// (its weights, start, goal and duration bit for bit); `false` (and `out` untouched)
+    /// otherwise.
+    pub(crate) fn joint_grid(
+        &self,
+        dmp: &Dmp,
+        prim: &Primitive,
+        j: usize,
+        out: &mut Vec<f64>,
+    ) -> bool {
+        let nj = prim.n_joints();
+        let m = prim.weights.n_basis;
+        let n = dmp.settings.rk4_steps;
+        let k = &self.key;
+        let bits = |a: &[f64], b: &[f64]| {
+            a.len() == b.len() && a.iter().zip(b).all(|(x, y)| x.to_bits() == y.to_bits())
+        };
+        let valid = self.cache
+            && self.grid_len == n
+            && k.dmp == dmp.id
+            && k.duration == prim.duration.to_bits()
+            && j < nj
+            && k.y_init.len() == nj
+            && k.weights.len() == nj * m
+            && k.y_init[j].to_bits() == prim.y_init[j].to_bits()
+            && k.goal[j].to_bits() == prim.goal[j].to_bits()
+            && bits(&k.weights[j * m..(j + 1) * m], prim.weights.joint(j));
+        if !valid {
+            return false;
+        }
+        out.clear();
+        out.push(prim.y_init[j] - prim.goal[j]);
+        out.push(0.0);
+        let width = 5 * nj;
+        for node in self.grid.chunks_exact(width).take(n) {
+            out.push(node[j]);
+            out.push(node[nj + j]);
+        }
+        true
+    }
+
     /// Scratch with capacity for `n_joints` joints (the only allocation).
     pub fn new(n_joints: usize) -> Self {
         let gains = Gains::new(1.0);

@@ -195,6 +195,31 @@ impl Dmp {
         limits: &PathLimits<'_>,
         scratch: &mut LimitScratch,
     ) -> Result<LimitCorrection, Error> {
+        self.keep_within_impl(prim, limits, scratch, None)
+    }
+
+    /// [`Dmp::keep_within_with`] for a primitive just decoded with `decoded` (a reusable scratch
+    /// of [`Dmp::decode_into_with`]): the first scan of each joint reads the decode's integrated
+    /// RK4 grid instead of evaluating it from the basis responses (the same path; the two differ
+    /// by rounding). A joint whose weights, start or goal differ from the decode's is evaluated
+    /// as usual.
+    pub fn keep_within_decoded(
+        &self,
+        prim: &mut Primitive,
+        limits: &PathLimits<'_>,
+        scratch: &mut LimitScratch,
+        decoded: &crate::DecodeScratch,
+    ) -> Result<LimitCorrection, Error> {
+        self.keep_within_impl(prim, limits, scratch, Some(decoded))
+    }
+
+    fn keep_within_impl(
+        &self,
+        prim: &mut Primitive,
+        limits: &PathLimits<'_>,
+        scratch: &mut LimitScratch,
+        decoded: Option<&crate::DecodeScratch>,
+    ) -> Result<LimitCorrection, Error> {
         self.check_primitive(prim)?;
         let nj = prim.n_joints();
         let lists = [
@@ -384,14 +409,10 @@ impl Dmp {
                 (p.max(0.0), v.max(0.0), e)
             };
             let vel = vmax.is_some();
-            grid_values(
-                &resp,
-                prim.weights.joint(j),
-                e0,
-                kj,
-                with_position || vel,
-                grid,
-            );
+            let needed = with_position || vel;
+            if !(needed && decoded.is_some_and(|dec| dec.joint_grid(self, prim, j, grid))) {
+                grid_values(&resp, prim.weights.joint(j), e0, kj, needed, grid);
+            }
             if worst(prim.weights.joint(j), grid, &[]).is_none() {
                 continue;
             }
@@ -813,6 +834,59 @@ fn grid_values_body(resp: &crate::model::Response, w: &[f64], e0: f64, kj: f64, 
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    /// The decode's integrated grid of a joint is the scan grid from the basis responses (the
+    /// same path, to rounding), and it is only offered for the joint it was integrated for.
+    #[test]
+    fn the_decoded_joint_grid_is_the_response_grid() {
+        let dmp = Dmp::new(crate::Settings::default()).unwrap();
+        let m = dmp.n_basis();
+        let nj = 3;
+        let mut weights = crate::Weights::zeros(nj, m);
+        for (i, w) in weights.data.iter_mut().enumerate() {
+            *w = ((i as f64) * 0.61).sin() * 2e3;
+        }
+        let mut prim = Primitive {
+            duration: 0.55,
+            y_init: vec![0.3, -0.2, 1.0],
+            goal: vec![-0.4, 0.5, 1.2],
+            weights,
+        };
+        let mut dec = crate::DecodeScratch::new(nj);
+        let mut traj = crate::Trajectory::default();
+        dmp.decode_into_with(&prim, &crate::DecodeOptions::default(), &mut traj, &mut dec)
+            .unwrap();
+        let resp = dmp.response_for(prim.duration).unwrap();
+        let (mut a, mut b) = (Vec::new(), Vec::new());
+        for j in 0..nj {
+            assert!(dec.joint_grid(&dmp, &prim, j, &mut a));
+            let (y0, g) = (prim.y_init[j], prim.goal[j]);
+            grid_values(
+                &resp,
+                prim.weights.joint(j),
+                y0 - g,
+                dmp.kappa(y0, g, prim.duration),
+                true,
+                &mut b,
+            );
+            assert_eq!(a.len(), b.len());
+            let scale = b.iter().fold(0.0f64, |s, v| s.max(v.abs()));
+            assert!(scale > 1e-3);
+            for (k, (x, y)) in a.iter().zip(&b).enumerate() {
+                assert!(
+                    (x - y).abs() <= 1e-10 * scale,
+                    "joint {j} entry {k}: {x} vs {y}"
+                );
+            }
+        }
+        // Another joint's weights changed: still offered; this joint's: not.
+        prim.weights.joint_mut(1)[5] += 1.0;
+        assert!(dec.joint_grid(&dmp, &prim, 0, &mut a));
+        assert!(!dec.joint_grid(&dmp, &prim, 1, &mut a));
+        // Another codec: not.
+        let other = Dmp::new(crate::Settings::default()).unwrap();
+        assert!(!dec.joint_grid(&other, &prim, 0, &mut a));
+    }
 
     #[test]
     fn blocked_grid_values_match_one_dot_per_node() {

@@ -98,6 +98,11 @@ pub struct PlanWork {
     pub corrections: u32,
     /// Passes of the check between the samples at the check rate.
     pub between_checks: u32,
+    /// Full checks (inverse dynamics at every output sample).
+    pub full_checks: u32,
+    /// Exact time-scaling splits of the torque ([`crate::scaling::TorqueSplit`]: two rigid-body
+    /// passes per sample, for the local slow-down and the uniform scaling).
+    pub splits: u32,
     /// States whose inverse dynamics (full RNEA) was evaluated, in all checks.
     pub dynamics_states: u32,
 }

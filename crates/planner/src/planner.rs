@@ -63,6 +63,7 @@ pub struct PlanScratch {
 impl PlanScratch {
     /// The exact time-scaling split ([`TorqueSplit::compute`]) of the decode in `dec`.
     pub(crate) fn compute_split(&mut self) {
+        self.work.splits += 1;
         let PlanScratch {
             split,
             rigid,
@@ -604,7 +605,7 @@ impl Planner {
                 }
             }
             s.work.corrections += 1;
-            let r = self.dmp.keep_within_with(
+            let r = self.dmp.keep_within_decoded(
                 &mut out.primitive,
                 &PathLimits {
                     lower: &self.robot.lower,
@@ -617,6 +618,7 @@ impl Planner {
                     node_bounds: &[],
                 },
                 &mut s.limits,
+                &s.dec_scratch,
             )?;
             if excursion > 0.0 {
                 out.limit_correction = r.max_excursion.max(excursion);
@@ -648,7 +650,7 @@ impl Planner {
                 s.backup.extend_from_slice(&out.primitive.weights.data);
                 let speed = (vpeak <= 1.0 + st.max_speed_correction).then_some(&self.qd_max[..]);
                 s.work.corrections += 1;
-                self.dmp.keep_within_with(
+                self.dmp.keep_within_decoded(
                     &mut out.primitive,
                     &PathLimits {
                         lower: &self.robot.lower,
@@ -661,6 +663,7 @@ impl Planner {
                         node_bounds: &s.bounds,
                     },
                     &mut s.limits,
+                    &s.dec_scratch,
                 )?;
                 self.decode(&out.primitive, 1.0, s)?;
                 let (p, jt, vp) = self.full_check(s, &mut out.trajectory.tau);
