@@ -451,7 +451,7 @@ impl Dmp {
                 };
                 let c = kj * scale(d);
                 r.clear();
-                r.extend((0..m).map(|a| c * resp.at(k, d, a)));
+                r.extend(resp.row(k, d)[..m].iter().map(|x| c * x));
                 if let Some(g) = metric {
                     forward_subst(g, m, r);
                 }
@@ -462,13 +462,15 @@ impl Dmp {
                 row_nodes.push((k, d, c));
                 rhs.push(target - value(w0, k, d));
                 solve_factored(chol, rhs, z);
+                // dw = rows^T z, row by row (contiguous) in the order of a per-entry sum over
+                // the rows, starting from the neutral element of `f64::sum`.
                 dw.clear();
-                dw.extend((0..m).map(|a| {
-                    z.iter()
-                        .enumerate()
-                        .map(|(r, zr)| rows[r * m + a] * zr)
-                        .sum::<f64>()
-                }));
+                dw.resize(m, std::iter::empty::<f64>().sum::<f64>());
+                for (row, zr) in rows.chunks_exact(m).zip(z.iter()) {
+                    for (d, x) in dw.iter_mut().zip(row) {
+                        *d += x * zr;
+                    }
+                }
                 if let Some(g) = metric {
                     back_subst_t(g, m, dw);
                 }
