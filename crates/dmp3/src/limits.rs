@@ -360,21 +360,29 @@ impl Dmp {
                         best = Some((k, d, ex / norm, target, ex));
                     }
                 };
-                // Most nodes are inside their bounds: test that first, branch-light.
+                // Most nodes are inside their bounds: eight at a time first (the same
+                // comparisons, `NodeScreen`), node by node only in a block with one outside.
                 let range = (hi - lo).max(1e-9);
                 let speed = vbound.zip(vdetect).zip(vmax);
-                for k in 0..=n {
-                    if with_position {
-                        let y = grid[2 * k] + g;
-                        if y > hi || y < lo {
-                            let (ex, target) = if y > hi { (y - hi, hi) } else { (lo - y, lo) };
-                            consider(k, 0, ex, range, target);
-                        }
+                let screen = NodeScreen::new(g, lo, hi, inv_t, with_position, vdetect);
+                for k0 in (0..=n).step_by(SCREEN_NODES) {
+                    let k1 = (k0 + SCREEN_NODES).min(n + 1);
+                    if screen.clean(&grid[2 * k0..2 * k1]) {
+                        continue;
                     }
-                    if let Some(((vb, vd), vm)) = speed {
-                        let v = grid[2 * k + 1] * inv_t;
-                        if v.abs() > vd {
-                            consider(k, 1, v.abs() - vb, vm, vb.copysign(v));
+                    for k in k0..k1 {
+                        if with_position {
+                            let y = grid[2 * k] + g;
+                            if y > hi || y < lo {
+                                let (ex, target) = if y > hi { (y - hi, hi) } else { (lo - y, lo) };
+                                consider(k, 0, ex, range, target);
+                            }
+                        }
+                        if let Some(((vb, vd), vm)) = speed {
+                            let v = grid[2 * k + 1] * inv_t;
+                            if v.abs() > vd {
+                                consider(k, 1, v.abs() - vb, vm, vb.copysign(v));
+                            }
                         }
                     }
                 }
@@ -391,14 +399,22 @@ impl Dmp {
             };
             let excess = |w: &[f64], grid: &[f64]| {
                 // Largest position excursion (rad) and relative speed excess over the bound.
+                // A clean block (`NodeScreen`) adds nothing above 0 to either maximum.
                 let (mut p, mut v) = (0.0f64, 0.0f64);
-                for k in 0..=n {
-                    if with_position {
-                        let y = grid[2 * k] + g;
-                        p = p.max(y - hi).max(lo - y);
+                let screen = NodeScreen::new(g, lo, hi, inv_t, with_position, vdetect);
+                for k0 in (0..=n).step_by(SCREEN_NODES) {
+                    let k1 = (k0 + SCREEN_NODES).min(n + 1);
+                    if screen.clean(&grid[2 * k0..2 * k1]) {
+                        continue;
                     }
-                    if let (Some(vd), Some(vm)) = (vdetect, vmax) {
-                        v = v.max(((grid[2 * k + 1] * inv_t).abs() - vd) / vm);
+                    for k in k0..k1 {
+                        if with_position {
+                            let y = grid[2 * k] + g;
+                            p = p.max(y - hi).max(lo - y);
+                        }
+                        if let (Some(vd), Some(vm)) = (vdetect, vmax) {
+                            v = v.max(((grid[2 * k + 1] * inv_t).abs() - vd) / vm);
+                        }
                     }
                 }
                 let mut e = 0.0f64;
@@ -498,6 +514,85 @@ impl Dmp {
             out.velocity_residual = out.velocity_residual.max(v1);
         }
         Ok(out)
+    }
+}
+
+/// Nodes per block of [`NodeScreen::clean`].
+const SCREEN_NODES: usize = 8;
+
+/// The scan's first look at a block of grid nodes: whether every position `grid[2k] + g` is
+/// within `[lo, hi]` and every speed `|grid[2k+1] inv_t|` at most `vd` (the comparisons of the
+/// node-by-node scan, exactly: a block it calls clean has no node the scan would consider).
+/// Positions not checked get infinite bounds, speeds not checked an infinite `vd`.
+struct NodeScreen {
+    /// Per lane of an interleaved `[y, v, y, v]` load: what is added (positions) ...
+    add: [f64; 4],
+    /// ... what is multiplied (speeds) ...
+    mul: [f64; 4],
+    /// ... and the bounds: `lo <= x + add <= hi` and `|x mul| <= vd`.
+    lo: [f64; 4],
+    hi: [f64; 4],
+    vd: [f64; 4],
+}
+
+impl NodeScreen {
+    fn new(g: f64, lo: f64, hi: f64, inv_t: f64, position: bool, vd: Option<f64>) -> Self {
+        let inf = f64::INFINITY;
+        let (lo, hi) = if position { (lo, hi) } else { (-inf, inf) };
+        let vd = vd.unwrap_or(inf);
+        NodeScreen {
+            add: [g, 0.0, g, 0.0],
+            mul: [1.0, inv_t, 1.0, inv_t],
+            lo: [lo, -inf, lo, -inf],
+            hi: [hi, inf, hi, inf],
+            vd: [inf, vd, inf, vd],
+        }
+    }
+
+    /// Whether no node of `block` (interleaved position and velocity, an even length) is out.
+    fn clean(&self, block: &[f64]) -> bool {
+        #[cfg(target_arch = "x86_64")]
+        if std::arch::is_x86_feature_detected!("avx2") && block.len() % 4 == 0 {
+            // SAFETY: the CPU has the feature the function is compiled for (checked above).
+            return unsafe { self.clean_avx2(block) };
+        }
+        block.chunks_exact(2).all(|node| {
+            let (y, v) = (node[0] + self.add[0], node[1] * self.mul[1]);
+            !(y > self.hi[0] || y < self.lo[0]) && !(v.abs() > self.vd[1])
+        })
+    }
+
+    #[cfg(target_arch = "x86_64")]
+    #[target_feature(enable = "avx2")]
+    unsafe fn clean_avx2(&self, block: &[f64]) -> bool {
+        use std::arch::x86_64::*;
+        // SAFETY: the arrays hold four values; `block` a multiple of four (checked by the caller).
+        unsafe {
+            let ld = |a: &[f64; 4]| _mm256_loadu_pd(a.as_ptr());
+            let (add, mul, lo, hi, vd) = (
+                ld(&self.add),
+                ld(&self.mul),
+                ld(&self.lo),
+                ld(&self.hi),
+                ld(&self.vd),
+            );
+            let sign = _mm256_set1_pd(-0.0);
+            let mut bad = _mm256_setzero_pd();
+            for c in block.chunks_exact(4) {
+                let x = _mm256_loadu_pd(c.as_ptr());
+                let y = _mm256_add_pd(x, add);
+                let v = _mm256_andnot_pd(sign, _mm256_mul_pd(x, mul));
+                let out = _mm256_or_pd(
+                    _mm256_or_pd(
+                        _mm256_cmp_pd::<_CMP_GT_OQ>(y, hi),
+                        _mm256_cmp_pd::<_CMP_LT_OQ>(y, lo),
+                    ),
+                    _mm256_cmp_pd::<_CMP_GT_OQ>(v, vd),
+                );
+                bad = _mm256_or_pd(bad, out);
+            }
+            _mm256_movemask_pd(bad) == 0
+        }
     }
 }
 
@@ -836,6 +931,56 @@ fn grid_values_body(resp: &crate::model::Response, w: &[f64], e0: f64, kj: f64, 
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    /// The block screen of the scan calls a block clean exactly when the node-by-node tests
+    /// find nothing: random blocks around the bounds, values on them, NaN and infinities, with
+    /// and without the position and the speed checks (AVX2 and portable paths).
+    #[test]
+    fn the_node_screen_agrees_with_the_node_by_node_test() {
+        let (g, lo, hi, inv_t, vd) = (0.3, -1.0, 1.2, 1.0 / 0.7, 2.0);
+        let mut seed = 12345u64;
+        let mut next = || {
+            seed ^= seed << 13;
+            seed ^= seed >> 7;
+            seed ^= seed << 17;
+            (seed >> 11) as f64 / (1u64 << 53) as f64
+        };
+        let special = [
+            hi - g,
+            lo - g,
+            vd / inv_t,
+            -vd / inv_t,
+            f64::NAN,
+            f64::INFINITY,
+        ];
+        let mut seen = [0usize; 2];
+        for trial in 0..20_000 {
+            let nodes = 1 + trial % 9;
+            let block: Vec<f64> = (0..2 * nodes)
+                .map(|i| {
+                    let r = next();
+                    if r < 0.02 {
+                        special[i % special.len()]
+                    } else if i % 2 == 0 {
+                        -1.3 + 0.98 * (r * 2.6)
+                    } else {
+                        (r - 0.5) * 2.9
+                    }
+                })
+                .collect();
+            for (position, speed) in [(true, true), (true, false), (false, true), (false, false)] {
+                let sc = NodeScreen::new(g, lo, hi, inv_t, position, speed.then_some(vd));
+                let expected = block.chunks_exact(2).all(|n| {
+                    let y = n[0] + g;
+                    let v = n[1] * inv_t;
+                    !(position && (y > hi || y < lo)) && !(speed && v.abs() > vd)
+                });
+                assert_eq!(sc.clean(&block), expected, "{block:?} {position} {speed}");
+                seen[usize::from(expected)] += 1;
+            }
+        }
+        assert!(seen[0] > 1000 && seen[1] > 1000, "{seen:?}");
+    }
 
     /// The decode's integrated grid of a joint is the scan grid from the basis responses (the
     /// same path, to rounding), and it is only offered for the joint it was integrated for.
