@@ -552,13 +552,14 @@ impl NodeScreen {
     /// Whether no node of `block` (interleaved position and velocity, an even length) is out.
     fn clean(&self, block: &[f64]) -> bool {
         #[cfg(target_arch = "x86_64")]
-        if std::arch::is_x86_feature_detected!("avx2") && block.len() % 4 == 0 {
+        if std::arch::is_x86_feature_detected!("avx2") && block.len().is_multiple_of(4) {
             // SAFETY: the CPU has the feature the function is compiled for (checked above).
             return unsafe { self.clean_avx2(block) };
         }
         block.chunks_exact(2).all(|node| {
             let (y, v) = (node[0] + self.add[0], node[1] * self.mul[1]);
-            !(y > self.hi[0] || y < self.lo[0]) && !(v.abs() > self.vd[1])
+            let out = y > self.hi[0] || y < self.lo[0] || v.abs() > self.vd[1];
+            !out
         })
     }
 
