@@ -133,6 +133,8 @@ pub struct DecodeScratch {
     key: GridKey,
     /// Whether the current decode started from a grid integrated before.
     reused: bool,
+    /// Per joint: whether the current decode integrates its part of the grid.
+    dirty: Vec<bool>,
     /// Whether to keep the integrated grid (off for one-off and stepwise decodes, which would
     /// only pay for the copy and its allocation).
     cache: bool,
@@ -149,15 +151,24 @@ struct GridKey {
 }
 
 impl GridKey {
-    fn matches(&self, dmp: &Dmp, prim: &Primitive) -> bool {
+    /// Same codec, duration and shape (joints, basis functions).
+    fn same_shape(&self, dmp: &Dmp, prim: &Primitive) -> bool {
+        self.dmp == dmp.id
+            && self.duration == prim.duration.to_bits()
+            && self.y_init.len() == prim.n_joints()
+            && self.goal.len() == prim.n_joints()
+            && self.weights.len() == prim.weights.data.len()
+    }
+
+    /// Joint `j`'s weights, start and goal bit for bit (with [`GridKey::same_shape`]).
+    fn joint_matches(&self, prim: &Primitive, j: usize) -> bool {
+        let m = prim.weights.n_basis;
         let same = |a: &[f64], b: &[f64]| {
             a.len() == b.len() && a.iter().zip(b).all(|(x, y)| x.to_bits() == y.to_bits())
         };
-        self.dmp == dmp.id
-            && self.duration == prim.duration.to_bits()
-            && same(&self.y_init, &prim.y_init)
-            && same(&self.goal, &prim.goal)
-            && same(&self.weights, &prim.weights.data)
+        self.y_init[j].to_bits() == prim.y_init[j].to_bits()
+            && self.goal[j].to_bits() == prim.goal[j].to_bits()
+            && same(&self.weights[j * m..(j + 1) * m], prim.weights.joint(j))
     }
 
     fn set(&mut self, dmp: &Dmp, prim: &Primitive) {
@@ -188,22 +199,12 @@ impl DecodeScratch {
         out: &mut Vec<f64>,
     ) -> bool {
         let nj = prim.n_joints();
-        let m = prim.weights.n_basis;
         let n = dmp.settings.rk4_steps;
-        let k = &self.key;
-        let bits = |a: &[f64], b: &[f64]| {
-            a.len() == b.len() && a.iter().zip(b).all(|(x, y)| x.to_bits() == y.to_bits())
-        };
         let valid = self.cache
             && self.grid_len == n
-            && k.dmp == dmp.id
-            && k.duration == prim.duration.to_bits()
             && j < nj
-            && k.y_init.len() == nj
-            && k.weights.len() == nj * m
-            && k.y_init[j].to_bits() == prim.y_init[j].to_bits()
-            && k.goal[j].to_bits() == prim.goal[j].to_bits()
-            && bits(&k.weights[j * m..(j + 1) * m], prim.weights.joint(j));
+            && self.key.same_shape(dmp, prim)
+            && self.key.joint_matches(prim, j);
         if !valid {
             return false;
         }
@@ -239,6 +240,7 @@ impl DecodeScratch {
             grid_buffers: Default::default(),
             key: GridKey::default(),
             reused: false,
+            dirty: Vec::new(),
             cache: true,
         }
     }
@@ -277,12 +279,26 @@ impl DecodeScratch {
         self.tr = Transition::new(&self.gains, 1.0 / dmp.settings.rk4_steps as f64);
         self.theta = tau * prim.duration;
         self.dt = dt;
-        self.reused = self.cache && self.grid_len > 0 && self.key.matches(dmp, prim);
+        // Joints whose part of the grid must be integrated: all of them, unless the grid holds
+        // this codec's grid of a primitive of the same shape and duration, then only those whose
+        // weights, start or goal changed (each joint's grid depends on its own only).
+        // (An uncached scratch keeps no grid and allocates no flags.)
+        if self.cache {
+            self.dirty.clear();
+            self.dirty.resize(nj, true);
+            if self.grid_len > 0 && self.key.same_shape(dmp, prim) {
+                for j in 0..nj {
+                    self.dirty[j] = !self.key.joint_matches(prim, j);
+                }
+            }
+        }
+        self.reused = self.cache && !self.dirty.contains(&true);
         if !self.reused {
-            self.grid_len = 0;
             if self.cache {
                 self.key.set(dmp, prim);
             }
+            // Integrated in `reset`.
+            self.grid_len = 0;
         }
         self.reset(dmp, prim);
         Ok(())
@@ -316,6 +332,7 @@ impl DecodeScratch {
                     left: &self.left,
                     f_left: &self.f_left,
                 },
+                &self.dirty,
                 &mut self.grid_buffers,
                 &mut self.grid,
             );

@@ -41,20 +41,24 @@ pub(crate) struct GridInputs<'a> {
     pub f_left: &'a [f64],
 }
 
-/// Appends the forced intervals `0..N` of `prim` to `grid` (`5 J` values each: the right node's
-/// `[e, e', e'', e''']`, derivative-major, then its forcing), as
-/// `DecodeScratch::integrate_right` would compute them one by one.
+/// Writes the forced intervals `0..N` of `prim` into `grid` (`5 J` values each: the right
+/// node's `[e, e', e'', e''']`, derivative-major, then its forcing), as
+/// `DecodeScratch::integrate_right` would compute them one by one. Only the joints marked in
+/// `dirty` need to be written: the others hold the grid of the same joint data already (when
+/// `grid` has the full size; otherwise every joint is integrated). A joint's grid depends on its
+/// own data only, so integrating a clean joint again would give the same values.
 pub(crate) fn integrate_grid(
     dmp: &Dmp,
     prim: &Primitive,
     inp: &GridInputs<'_>,
+    dirty: &[bool],
     buf: &mut GridBuffers,
     grid: &mut Vec<f64>,
 ) {
     #[cfg(target_arch = "x86_64")]
     if std::arch::is_x86_feature_detected!("avx2") {
         // SAFETY: the CPU has the feature the function is compiled for (checked above).
-        unsafe { integrate_grid_avx2(dmp, prim, inp, buf, grid) };
+        unsafe { integrate_grid_avx2(dmp, prim, inp, dirty, buf, grid) };
         return;
     }
     integrate_grid_body(dmp, prim, inp, buf, grid);
@@ -69,6 +73,7 @@ unsafe fn integrate_grid_avx2(
     dmp: &Dmp,
     prim: &Primitive,
     inp: &GridInputs<'_>,
+    dirty: &[bool],
     buf: &mut GridBuffers,
     grid: &mut Vec<f64>,
 ) {
@@ -78,8 +83,10 @@ unsafe fn integrate_grid_avx2(
     let n = dmp.settings.rk4_steps;
     let (p, q1, q2, q4) = (&inp.tr.p, &inp.tr.q1, &inp.tr.q2, &inp.tr.q4);
     let g = inp.gains;
-    // Every entry is written below: no zeroing when the size is already right.
-    if grid.len() != n * 5 * nj {
+    // Every entry of a block of dirty joints is written below: no zeroing when the size is
+    // already right (then the clean joints' entries are kept), all blocks otherwise.
+    let all = grid.len() != n * 5 * nj;
+    if all {
         grid.clear();
         grid.resize(n * 5 * nj, 0.0);
     }
@@ -114,6 +121,9 @@ unsafe fn integrate_grid_avx2(
         let end = &dmp.nodes[(k + 1) * m + nlo..(k + 1) * m + nhi];
         let out = &mut grid[k * 5 * nj..(k + 1) * 5 * nj];
         for jb in (0..jp).step_by(4) {
+            if !all && !dirty[jb..(jb + 4).min(nj)].contains(&true) {
+                continue;
+            }
             let fm = forcing(mid, mlo, jb);
             let fe = forcing(end, nlo, jb);
             let ld = |r: usize| unsafe { _mm256_loadu_pd(st.add(r * jp + jb)) };
@@ -314,7 +324,14 @@ mod tests {
             };
             let (mut a, mut b) = (Vec::new(), Vec::new());
             integrate_grid_body(&dmp, &prim, &inp, &mut GridBuffers::default(), &mut a);
-            integrate_grid(&dmp, &prim, &inp, &mut GridBuffers::default(), &mut b);
+            integrate_grid(
+                &dmp,
+                &prim,
+                &inp,
+                &vec![true; nj],
+                &mut GridBuffers::default(),
+                &mut b,
+            );
             assert_eq!(a.len(), dmp.settings.rk4_steps * 5 * nj);
             assert!(
                 a.iter().any(|x| x.abs() > 1e-3),

@@ -134,3 +134,37 @@ fn a_reused_grid_decodes_exactly_what_a_fresh_scratch_decodes() {
     );
     assert_ne!(bits(&a), bits(&b));
 }
+
+/// A decode after a change to some joints integrates only the four-joint blocks that hold
+/// them and keeps the others: with six joints (two blocks), changing a joint of either block,
+/// or of both, decodes exactly what a fresh scratch decodes.
+#[test]
+fn a_partly_changed_primitive_decodes_exactly() {
+    let dmp = Dmp::new(Settings::default()).unwrap();
+    let joints = (0..6)
+        .map(|j| {
+            let a = if j % 2 == 0 { 70.0 } else { -55.0 };
+            Profile::bang_bang(0.15 * j as f64 - 0.3, 0.45, 5000.0, a, 0.5, 0.0).unwrap()
+        })
+        .collect::<Vec<_>>();
+    let mut prim = dmp
+        .encode(&Demo::from_trajectory(&sample(&joints, 0.004)))
+        .unwrap();
+    dmp.correct_end_state(&mut prim).unwrap();
+    let m = prim.weights.n_basis;
+    let none = TimeWarp::default();
+    let opts = DecodeOptions::default();
+    let mut reused = DecodeScratch::new(6);
+    let _ = decode_with(&dmp, &prim, &opts, &none, &mut reused);
+    for changed in [vec![1], vec![5], vec![0, 4], vec![2, 3]] {
+        let before = decode_with(&dmp, &prim, &opts, &none, &mut DecodeScratch::new(6));
+        for &j in &changed {
+            prim.weights.data[j * m + 9] += 25.0;
+        }
+        let a = decode_with(&dmp, &prim, &opts, &none, &mut reused);
+        assert!(!reused.reused_grid());
+        let b = decode_with(&dmp, &prim, &opts, &none, &mut DecodeScratch::new(6));
+        assert_eq!(bits(&a), bits(&b), "joints {changed:?} changed");
+        assert_ne!(bits(&a), bits(&before), "the change must show");
+    }
+}
