@@ -418,7 +418,9 @@ impl Planner {
     /// most; [`PlanSettings::slowdown_ramp`]), then if still needed the smallest uniform time
     /// scaling from the exact torque split, re-decode at that scaling and full RNEA again -> the check between
     /// the samples at [`PlanSettings::check_rate_hz`] (raising the scaling if a peak shows up
-    /// there) -> position-limit and end-state checks. Before all that, a request whose start is
+    /// there; each raised factor is probed around the last peak first and checked whole once the
+    /// probe passes) -> position-limit and end-state checks. [`PlanOutput::work`] records what
+    /// the plan took. Before all that, a request whose start is
     /// its goal is one sample at rest, and joints whose start is their goal are held still
     /// ([`PlanSettings::hold_still_joints`]); after it, a refused or untrusted learned plan is
     /// replaced by the optimal planner's ([`PlanSettings::fallback`]).
