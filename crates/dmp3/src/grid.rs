@@ -66,7 +66,7 @@ pub(crate) fn integrate_grid(
 
 /// [`integrate_grid_body`] with AVX2 intrinsics, four joints per register (the portable body is
 /// not vectorised by the compiler across the joints: 2.8 k instructions per interval against
-/// 1.4 k for the stepwise decoder, callgrind).
+/// 1.5 k for the stepwise decoder and 1.0 k here, callgrind).
 #[cfg(target_arch = "x86_64")]
 #[target_feature(enable = "avx2")]
 unsafe fn integrate_grid_avx2(
