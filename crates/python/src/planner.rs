@@ -662,6 +662,25 @@ impl PlanOutput {
         self.out.calculation_duration
     }
 
+    /// What the plan took, as a dict of counts: "decodes", "integrations" (decodes that
+    /// integrated the grid), "corrections", "full_checks", "splits", "between_checks" and
+    /// "dynamics_states" (states whose inverse dynamics the checks evaluated).
+    #[getter]
+    fn work(&self) -> std::collections::BTreeMap<&'static str, u32> {
+        let w = &self.out.work;
+        [
+            ("decodes", w.decodes),
+            ("integrations", w.integrations),
+            ("corrections", w.corrections),
+            ("full_checks", w.full_checks),
+            ("splits", w.splits),
+            ("between_checks", w.between_checks),
+            ("dynamics_states", w.dynamics_states),
+        ]
+        .into_iter()
+        .collect()
+    }
+
     /// The end-state-corrected DMP³ primitive the trajectory decodes (a tomp.dmp3.Primitive).
     #[getter]
     fn primitive(&self) -> Primitive {

@@ -54,6 +54,10 @@ def test_plan_is_identical_to_the_rust_cli(planner, queries, cli, model_path, tm
     assert out.peak_torque_utilization == rust["peak_torque_utilization"]
     assert out.peak_torque_joint == rust["peak_torque_joint"]
     assert out.peak_velocity_utilization == rust["peak_velocity_utilization"]
+    # The same work record, and one that covers the returned samples.
+    assert out.work == rust["work"]
+    assert out.work["decodes"] >= 1 and out.work["full_checks"] >= 1
+    assert out.work["dynamics_states"] >= len(tr.times)
     rt = rust["trajectory"]
     assert tr.dof == rt["dof"] and tr.dt == rt["dt"]
     assert np.array_equal(tr.times, np.array(rt["times"]))
