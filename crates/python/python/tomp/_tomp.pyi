@@ -322,6 +322,10 @@ class PlanOutput:
     def calculation_duration(self) -> float:
         """Wall time of the plan inside Rust (µs)."""
     @property
+    def work(self) -> dict[str, int]:
+        """What the plan took: decodes, integrations, corrections, full_checks, splits,
+        between_checks, dynamics_states."""
+    @property
     def primitive(self) -> Primitive:
         """The DMP3 primitive the trajectory decodes."""
 
