@@ -96,7 +96,8 @@ pub struct PlanWork {
     pub integrations: u32,
     /// Weight corrections solved (path, speed, torque: one least-squares solve each).
     pub corrections: u32,
-    /// Passes of the check between the samples at the check rate.
+    /// Passes of the check between the samples at the check rate (a probe around the last peak
+    /// after a re-scaling counts as one).
     pub between_checks: u32,
     /// Full checks (inverse dynamics at every output sample).
     pub full_checks: u32,
