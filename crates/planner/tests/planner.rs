@@ -521,3 +521,70 @@ fn the_local_slow_down_is_checked_and_beats_the_uniform_one() {
         "the local slow-down was longer on average: {saved}"
     );
 }
+
+/// Every plan's work record covers at least one whole check of the plan it returns (its samples
+/// and every state between them at the check rate), and the returned trajectory passes an
+/// independent check at the control rate (`Trajectory::at_time` every millisecond, a fresh
+/// model, full RNEA with exact friction), also when the check between the samples raised the
+/// time scaling (each raised factor is first probed around the last peak).
+#[test]
+fn the_work_record_covers_a_whole_check_and_the_control_rate_check_passes() {
+    let model = standin();
+    let mut raised = 0;
+    let mut planned = 0;
+    for margin in [PlanSettings::default().torque_margin, 0.0] {
+        let settings = PlanSettings {
+            torque_margin: margin,
+            ..PlanSettings::default()
+        };
+        let p = Planner::from_trained(model.clone())
+            .unwrap()
+            .with_settings(settings)
+            .unwrap();
+        let allowed = 1.0 + margin;
+        let rate = p.settings().check_rate_hz;
+        for q in &queries(150, 77) {
+            let Ok(out) = p.plan(q) else { continue };
+            planned += 1;
+            let w = out.work;
+            let tr = &out.trajectory;
+            let k = tr.len();
+            assert!(w.decodes >= 1 && w.full_checks >= 1, "{w:?}");
+            assert!(w.integrations >= 1 && w.integrations <= w.decodes, "{w:?}");
+            let between: usize = tr
+                .times
+                .windows(2)
+                .map(|t| (((t[1] - t[0]) * rate - 1e-9).ceil().max(1.0) as usize) - 1)
+                .sum();
+            assert!(
+                w.dynamics_states as usize >= k + between,
+                "{w:?} for {k} samples and {between} states between them"
+            );
+            raised += usize::from(w.between_checks > 1);
+            let mut m = tomp_dynamics::Model::from_urdf_str(IRB).unwrap();
+            m.set_payload(&payload_of(q)).unwrap();
+            let mut data = tomp_dynamics::Data::new(&m);
+            let steps = (tr.duration() * 1000.0).floor() as usize;
+            for i in 0..=steps {
+                let s = tr.at_time(i as f64 * 1e-3);
+                let tau = tomp_dynamics::rnea(&m, &mut data, &s.q, &s.qd, &s.qdd);
+                for j in 0..6 {
+                    let u = tau[j].abs() / m.effort_limit[j];
+                    assert!(u <= allowed + 1e-9, "t {} ms joint {j}: {u}", i);
+                    assert!(
+                        u <= out.peak_torque_utilization + 1e-9,
+                        "t {} ms joint {j}",
+                        i
+                    );
+                }
+            }
+        }
+    }
+    assert!(planned > 200, "{planned} plans");
+    // The probe path is exercised (2 of these 300 plans with the stand-in model).
+    assert!(
+        raised >= 1,
+        "no plan raised its scaling between the samples"
+    );
+    println!("{raised} of {planned} plans raised their scaling in the check between samples");
+}
