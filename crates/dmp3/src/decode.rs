@@ -470,9 +470,28 @@ impl DecodeScratch {
         self.last_s = s;
         let n = dmp.settings.rk4_steps;
         let (idx, theta) = locate(s, n);
-        while self.node < idx {
-            self.advance_interval(dmp, prim);
+        // With the whole grid integrated, the interval's two nodes are read where they are (the
+        // left one is the previous interval's right node, or the start); otherwise, and past
+        // the forced grid, the stepwise interval state is advanced to them.
+        let width = 5 * nj;
+        let from_grid = self.cache && self.grid_len == n && idx < n;
+        if !from_grid {
+            while self.node < idx {
+                self.advance_interval(dmp, prim);
+            }
         }
+        let (left, right) = if from_grid {
+            let right = &self.grid[idx * width..idx * width + 4 * nj];
+            let left = match idx {
+                // `left` holds the start until the stepwise state moves on, which only happens
+                // past the forced grid (times never go back).
+                0 => &self.left[..4 * nj],
+                _ => &self.grid[(idx - 1) * width..(idx - 1) * width + 4 * nj],
+            };
+            (left, right)
+        } else {
+            (&self.left[..4 * nj], &self.right[..4 * nj])
+        };
         let hs = 1.0 / n as f64;
         let hw = hermite(theta);
         let sc = [1.0, hs, hs * hs, hs * hs * hs];
@@ -484,8 +503,8 @@ impl DecodeScratch {
         interp_all(
             &hw,
             &sc,
-            &self.left[..4 * nj],
-            &self.right[..4 * nj],
+            left,
+            right,
             [
                 &mut out.q[..nj],
                 &mut out.qd[..nj],
