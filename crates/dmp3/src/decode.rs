@@ -493,7 +493,6 @@ impl DecodeScratch {
             (&self.left[..4 * nj], &self.right[..4 * nj])
         };
         let hs = 1.0 / n as f64;
-        let hw = hermite(theta);
         let sc = [1.0, hs, hs * hs, hs * hs * hs];
         // d^k e / ds^k = (d^k / d theta^k of the local interpolant) / hs^k.
         let de = [1.0 / sc[1], 1.0 / sc[2], 1.0 / sc[3]];
@@ -501,7 +500,7 @@ impl DecodeScratch {
         let phys = [de[0] * sd, de[1] * sd * sd, de[2] * sd * sd * sd];
         let goal = &prim.goal[..nj];
         interp_all(
-            &hw,
+            theta,
             &sc,
             left,
             right,
@@ -597,20 +596,14 @@ impl<'a> Decoder<'a> {
 /// The four septic Hermite derivatives of every joint: `out[d][j] = sum_r hw[d][r] x_r` with
 /// `x_r = node_r[j] sc[r % 4]`, summed in the order of `r`; `left` and `right` hold the two nodes'
 /// four derivatives, derivative-major over the joints.
-fn interp_all(
-    hw: &[[f64; 8]; 4],
-    sc: &[f64; 4],
-    left: &[f64],
-    right: &[f64],
-    out: [&mut [f64]; 4],
-) {
+fn interp_all(theta: f64, sc: &[f64; 4], left: &[f64], right: &[f64], out: [&mut [f64]; 4]) {
     #[cfg(target_arch = "x86_64")]
     if std::arch::is_x86_feature_detected!("avx2") {
         // SAFETY: the CPU has the feature the function is compiled for (checked above).
-        unsafe { interp_all_avx2(hw, sc, left, right, out) };
+        unsafe { interp_all_avx2(theta, sc, left, right, out) };
         return;
     }
-    interp_all_body(hw, sc, left, right, out);
+    interp_all_body(&hermite(theta), sc, left, right, out);
 }
 
 /// [`interp_all`] with the four derivatives of one joint in one register: per joint one vector
@@ -618,16 +611,34 @@ fn interp_all(
 #[cfg(target_arch = "x86_64")]
 #[target_feature(enable = "avx2")]
 unsafe fn interp_all_avx2(
-    hw: &[[f64; 8]; 4],
+    theta: f64,
     sc: &[f64; 4],
     left: &[f64],
     right: &[f64],
     out: [&mut [f64]; 4],
 ) {
+    use crate::model::{HERMITE_D, HERMITE_T, hermite_powers};
     use std::arch::x86_64::*;
     let nj = out[0].len();
-    let col = |r: usize| _mm256_setr_pd(hw[0][r], hw[1][r], hw[2][r], hw[3][r]);
-    let h: [__m256d; 8] = std::array::from_fn(col);
+    // The columns of `hermite(theta)`, the four derivatives in one register, each lane by the
+    // same operations as `hermite` (the sum over the four monomials in order).
+    let p = hermite_powers(theta);
+    let pc: [__m256d; 8] =
+        std::array::from_fn(|k| _mm256_setr_pd(p[0][k], p[1][k], p[2][k], p[3][k]));
+    let h: [__m256d; 8] = std::array::from_fn(|m| {
+        let mut acc = if m < 4 {
+            _mm256_mul_pd(pc[m], _mm256_set1_pd(HERMITE_D[m]))
+        } else {
+            _mm256_setzero_pd()
+        };
+        for r in 0..4 {
+            acc = _mm256_add_pd(
+                acc,
+                _mm256_mul_pd(pc[4 + r], _mm256_set1_pd(HERMITE_T[r][m])),
+            );
+        }
+        acc
+    });
     let [q, qd, qdd, jerk] = out;
     let mut o = [0.0f64; 4];
     for j in 0..nj {
@@ -874,7 +885,7 @@ mod tests {
                 let [b0, b1, b2, b3] = &mut b[..] else {
                     unreachable!()
                 };
-                interp_all(&hw, &sc, &left, &right, [b0, b1, b2, b3]);
+                interp_all(theta, &sc, &left, &right, [b0, b1, b2, b3]);
                 let bits = |v: &[Vec<f64>]| {
                     v.iter()
                         .flat_map(|r| r.iter().map(|x| x.to_bits()))

@@ -132,14 +132,35 @@ impl Basis {
 /// the left and right node) to `h^d` times the d-th derivative at `theta` (septic Hermite).
 #[inline]
 pub(crate) fn hermite(theta: f64) -> [[f64; 8]; 4] {
-    // Coefficients of theta^4..theta^7 in terms of the 8 scaled node values (exact rationals).
-    const T: [[f64; 8]; 4] = [
-        [-35.0, -20.0, -5.0, -2.0 / 3.0, 35.0, -15.0, 2.5, -1.0 / 6.0],
-        [84.0, 45.0, 10.0, 1.0, -84.0, 39.0, -7.0, 0.5],
-        [-70.0, -36.0, -7.5, -2.0 / 3.0, 70.0, -34.0, 6.5, -0.5],
-        [20.0, 10.0, 2.0, 1.0 / 6.0, -20.0, 10.0, -2.0, 1.0 / 6.0],
-    ];
-    const D: [f64; 4] = [1.0, 1.0, 0.5, 1.0 / 6.0];
+    let p = hermite_powers(theta);
+    let mut h = [[0.0; 8]; 4];
+    for d in 0..4 {
+        for m in 0..8 {
+            let mut acc = if m < 4 { p[d][m] * HERMITE_D[m] } else { 0.0 };
+            for r in 0..4 {
+                acc += p[d][4 + r] * HERMITE_T[r][m];
+            }
+            h[d][m] = acc;
+        }
+    }
+    h
+}
+
+/// Coefficients of theta^4..theta^7 of [`hermite`] in terms of the 8 scaled node values (exact
+/// rationals).
+pub(crate) const HERMITE_T: [[f64; 8]; 4] = [
+    [-35.0, -20.0, -5.0, -2.0 / 3.0, 35.0, -15.0, 2.5, -1.0 / 6.0],
+    [84.0, 45.0, 10.0, 1.0, -84.0, 39.0, -7.0, 0.5],
+    [-70.0, -36.0, -7.5, -2.0 / 3.0, 70.0, -34.0, 6.5, -0.5],
+    [20.0, 10.0, 2.0, 1.0 / 6.0, -20.0, 10.0, -2.0, 1.0 / 6.0],
+];
+
+/// Taylor factors of the node values in [`hermite`] (theta^0..theta^3).
+pub(crate) const HERMITE_D: [f64; 4] = [1.0, 1.0, 0.5, 1.0 / 6.0];
+
+/// The d-th derivatives of theta^k, k = 0..7, d = 0..3 (the monomials [`hermite`] combines).
+#[inline(always)]
+pub(crate) fn hermite_powers(theta: f64) -> [[f64; 8]; 4] {
     let t = theta;
     let t2 = t * t;
     let t3 = t2 * t;
@@ -147,8 +168,7 @@ pub(crate) fn hermite(theta: f64) -> [[f64; 8]; 4] {
     let t5 = t4 * t;
     let t6 = t5 * t;
     let t7 = t6 * t;
-    // d-th derivatives of theta^k, k = 0..7.
-    let p: [[f64; 8]; 4] = [
+    [
         [1.0, t, t2, t3, t4, t5, t6, t7],
         [
             0.0,
@@ -180,18 +200,7 @@ pub(crate) fn hermite(theta: f64) -> [[f64; 8]; 4] {
             120.0 * t3,
             210.0 * t4,
         ],
-    ];
-    let mut h = [[0.0; 8]; 4];
-    for d in 0..4 {
-        for m in 0..8 {
-            let mut acc = if m < 4 { p[d][m] * D[m] } else { 0.0 };
-            for r in 0..4 {
-                acc += p[d][4 + r] * T[r][m];
-            }
-            h[d][m] = acc;
-        }
-    }
-    h
+    ]
 }
 
 /// Interval index and local coordinate for normalised time `s >= 0` on a grid of `n` steps per
