@@ -96,22 +96,16 @@ unsafe fn integrate_grid_avx2(
     // `state` row `jp`, `jb + 4 <= jp`, and the row ranges come from the codec's tables.
     let st = buf.state.as_mut_ptr();
     let bc = _mm256_set1_pd;
+    // SAFETY: `lo + row.len() <= M` (the codec's row ranges) and `jb + 4 <= jp`.
     let forcing = |row: &[f64], lo: usize, jb: usize| -> __m256d {
-        let mut acc = [_mm256_setzero_pd(); 4];
-        let chunks = row.len() / 4;
-        for q in 0..chunks {
-            let i = 4 * q;
-            for c in 0..4 {
-                let w = unsafe { _mm256_loadu_pd(wt.add((lo + i + c) * jp + jb)) };
-                acc[c] = _mm256_add_pd(acc[c], _mm256_mul_pd(bc(row[i + c]), w));
-            }
+        unsafe {
+            forcing_avx2(
+                row,
+                wt.add(lo * jp + jb),
+                jp,
+                _mm256_loadu_pd(kappa.add(jb)),
+            )
         }
-        let mut sum = _mm256_add_pd(_mm256_add_pd(acc[0], acc[1]), _mm256_add_pd(acc[2], acc[3]));
-        for (i, &x) in row.iter().enumerate().skip(4 * chunks) {
-            let w = unsafe { _mm256_loadu_pd(wt.add((lo + i) * jp + jb)) };
-            sum = _mm256_add_pd(sum, _mm256_mul_pd(bc(x), w));
-        }
-        _mm256_mul_pd(sum, unsafe { _mm256_loadu_pd(kappa.add(jb)) })
     };
     let mut lanes = [0.0f64; 4 * 5];
     for k in 0..n {
@@ -152,6 +146,51 @@ unsafe fn integrate_grid_avx2(
                 out[r * nj + jb..r * nj + jb + w].copy_from_slice(&lanes[4 * r..4 * r + w]);
             }
         }
+    }
+}
+
+/// `kappa * dot(row, w)` for four joints: `w` points at the transposed weights of the row's first
+/// basis function and the block's first joint (rows `jp` apart), with the accumulation order of
+/// `crate::decode::dot` in every lane.
+///
+/// # Safety
+/// `w` must be valid for reads of 4 values at `w + i jp` for every `i < row.len()`, and the CPU
+/// must have AVX2.
+#[cfg(target_arch = "x86_64")]
+#[target_feature(enable = "avx2")]
+#[inline]
+unsafe fn forcing_avx2(
+    row: &[f64],
+    w: *const f64,
+    jp: usize,
+    kappa: std::arch::x86_64::__m256d,
+) -> std::arch::x86_64::__m256d {
+    use std::arch::x86_64::*;
+    let n = row.len();
+    let chunks = n / 4;
+    let r = row.as_ptr();
+    // SAFETY: `i < n` for every read of `row`; the weights as the caller guarantees.
+    unsafe {
+        let term =
+            |i: usize| _mm256_mul_pd(_mm256_set1_pd(*r.add(i)), _mm256_loadu_pd(w.add(i * jp)));
+        let (mut a0, mut a1, mut a2, mut a3) = (
+            _mm256_setzero_pd(),
+            _mm256_setzero_pd(),
+            _mm256_setzero_pd(),
+            _mm256_setzero_pd(),
+        );
+        for q in 0..chunks {
+            let i = 4 * q;
+            a0 = _mm256_add_pd(a0, term(i));
+            a1 = _mm256_add_pd(a1, term(i + 1));
+            a2 = _mm256_add_pd(a2, term(i + 2));
+            a3 = _mm256_add_pd(a3, term(i + 3));
+        }
+        let mut sum = _mm256_add_pd(_mm256_add_pd(a0, a1), _mm256_add_pd(a2, a3));
+        for i in 4 * chunks..n {
+            sum = _mm256_add_pd(sum, term(i));
+        }
+        _mm256_mul_pd(sum, kappa)
     }
 }
 
