@@ -793,8 +793,9 @@ impl Dmp {
         out.n_joints = nj;
         times.sample_times_into(prim.duration, &mut out.times);
         let k = out.times.len();
+        // Every entry is written below: no zeroing first (a failed decode leaves the
+        // trajectory empty).
         for v in [&mut out.q, &mut out.qd, &mut out.qdd, &mut out.jerk] {
-            v.clear();
             v.resize(k * nj, 0.0);
         }
         for i in 0..k {
@@ -805,9 +806,21 @@ impl Dmp {
                 qdd: &mut out.qdd[r.clone()],
                 jerk: &mut out.jerk[r],
             };
-            match warp {
-                Some(w) => scratch.sample_warped(self, prim, w, out.times[i], sample)?,
-                None => scratch.sample_at(self, prim, out.times[i], sample)?,
+            let done = match warp {
+                Some(w) => scratch.sample_warped(self, prim, w, out.times[i], sample),
+                None => scratch.sample_at(self, prim, out.times[i], sample),
+            };
+            if let Err(e) = done {
+                for v in [
+                    &mut out.times,
+                    &mut out.q,
+                    &mut out.qd,
+                    &mut out.qdd,
+                    &mut out.jerk,
+                ] {
+                    v.clear();
+                }
+                return Err(e);
             }
         }
         Ok(())

@@ -123,7 +123,7 @@ impl Planner {
         let k = s.dec.times.len();
         s.work.dynamics_states += k as u32;
         s.work.full_checks += 1;
-        tau.clear();
+        // Every entry is written below: no zeroing first.
         tau.resize(k * d, 0.0);
         // Four samples per RNEA pass (`rnea4`), the last few one by one.
         let batched = k / LANES * LANES;

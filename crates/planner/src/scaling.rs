@@ -60,8 +60,8 @@ impl TorqueSplit {
         let len = self.samples * n;
         self.velocity.clear();
         self.velocity.extend_from_slice(qd);
+        // Every entry is written below: no zeroing first.
         for v in [&mut self.inertial, &mut self.gravity] {
-            v.clear();
             v.resize(len, 0.0);
         }
         self.zeros.clear();
