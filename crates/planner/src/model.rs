@@ -79,6 +79,25 @@ pub struct OutputBasis {
 impl OutputBasis {
     /// Weights from scores: `w = mean + rows^T s` (`s` length k, `w` length p). No allocation.
     pub fn expand_into(&self, s: &[f64], w: &mut [f64]) {
+        #[cfg(target_arch = "x86_64")]
+        if std::arch::is_x86_feature_detected!("avx2") {
+            // SAFETY: the CPU has the feature the function is compiled for (checked above).
+            unsafe { self.expand_avx2(s, w) };
+            return;
+        }
+        self.expand_body(s, w);
+    }
+
+    /// [`OutputBasis::expand_into`] compiled for AVX2 (the same operations, four outputs per
+    /// instruction: no fused multiply-add, so the same numbers).
+    #[cfg(target_arch = "x86_64")]
+    #[target_feature(enable = "avx2")]
+    unsafe fn expand_avx2(&self, s: &[f64], w: &mut [f64]) {
+        self.expand_body(s, w);
+    }
+
+    #[inline(always)]
+    fn expand_body(&self, s: &[f64], w: &mut [f64]) {
         let p = self.outputs;
         w.copy_from_slice(&self.mean);
         for (row, &sc) in self.rows.chunks_exact(p).zip(s) {
