@@ -208,13 +208,17 @@ impl DecodeScratch {
         if !valid {
             return false;
         }
-        out.clear();
-        out.push(prim.y_init[j] - prim.goal[j]);
-        out.push(0.0);
+        // Every entry is written below: no zeroing first.
+        out.resize(2 * (n + 1), 0.0);
+        out[0] = prim.y_init[j] - prim.goal[j];
+        out[1] = 0.0;
         let width = 5 * nj;
-        for node in self.grid.chunks_exact(width).take(n) {
-            out.push(node[j]);
-            out.push(node[nj + j]);
+        for (o, node) in out[2..]
+            .chunks_exact_mut(2)
+            .zip(self.grid.chunks_exact(width))
+        {
+            o[0] = node[j];
+            o[1] = node[nj + j];
         }
         true
     }
