@@ -107,7 +107,14 @@ unsafe fn integrate_grid_avx2(
             )
         }
     };
-    let mut lanes = [0.0f64; 4 * 5];
+    // Lanes of the last block that hold joints (the sign bit set).
+    let tail = nj % 4;
+    let mask = _mm256_setr_epi64x(
+        -1,
+        if tail == 0 || tail > 1 { -1 } else { 0 },
+        if tail == 0 || tail > 2 { -1 } else { 0 },
+        if tail == 0 { -1 } else { 0 },
+    );
     for k in 0..n {
         let (mlo, mhi) = dmp.mid_range[k];
         let (nlo, nhi) = dmp.node_range[k + 1];
@@ -138,12 +145,19 @@ unsafe fn integrate_grid_avx2(
             for (r, x) in [ne, nv, na, fe].into_iter().enumerate() {
                 unsafe { _mm256_storeu_pd(st.add(r * jp + jb), x) };
             }
-            for (r, x) in [ne, nv, na, jk, fe].into_iter().enumerate() {
-                unsafe { _mm256_storeu_pd(lanes.as_mut_ptr().add(4 * r), x) };
-            }
+            // Straight into the grid: the joints of the block that exist (a masked store for
+            // the last, partial block; no call to copy four values).
             let w = (nj - jb).min(4);
-            for r in 0..5 {
-                out[r * nj + jb..r * nj + jb + w].copy_from_slice(&lanes[4 * r..4 * r + w]);
+            let o = out.as_mut_ptr();
+            for (r, x) in [ne, nv, na, jk, fe].into_iter().enumerate() {
+                // SAFETY: `r nj + jb + w <= 5 nj`; the masked store writes only the first `w`.
+                unsafe {
+                    if w == 4 {
+                        _mm256_storeu_pd(o.add(r * nj + jb), x);
+                    } else {
+                        _mm256_maskstore_pd(o.add(r * nj + jb), mask, x);
+                    }
+                }
             }
         }
     }
