@@ -365,9 +365,14 @@ impl Dmp {
                 let range = (hi - lo).max(1e-9);
                 let speed = vbound.zip(vdetect).zip(vmax);
                 let screen = NodeScreen::new(g, lo, hi, inv_t, with_position, vdetect);
+                let out_blocks = screen.out_blocks(&grid[..2 * (n + 1)]);
                 for k0 in (0..=n).step_by(SCREEN_NODES) {
                     let k1 = (k0 + SCREEN_NODES).min(n + 1);
-                    if screen.clean(&grid[2 * k0..2 * k1]) {
+                    let clean = match out_blocks {
+                        Some(bits) => bits & (1u64 << (k0 / SCREEN_NODES)) == 0,
+                        None => screen.clean(&grid[2 * k0..2 * k1]),
+                    };
+                    if clean {
                         continue;
                     }
                     for k in k0..k1 {
@@ -402,9 +407,14 @@ impl Dmp {
                 // A clean block (`NodeScreen`) adds nothing above 0 to either maximum.
                 let (mut p, mut v) = (0.0f64, 0.0f64);
                 let screen = NodeScreen::new(g, lo, hi, inv_t, with_position, vdetect);
+                let out_blocks = screen.out_blocks(&grid[..2 * (n + 1)]);
                 for k0 in (0..=n).step_by(SCREEN_NODES) {
                     let k1 = (k0 + SCREEN_NODES).min(n + 1);
-                    if screen.clean(&grid[2 * k0..2 * k1]) {
+                    let clean = match out_blocks {
+                        Some(bits) => bits & (1u64 << (k0 / SCREEN_NODES)) == 0,
+                        None => screen.clean(&grid[2 * k0..2 * k1]),
+                    };
+                    if clean {
                         continue;
                     }
                     for k in k0..k1 {
@@ -549,6 +559,47 @@ impl NodeScreen {
         }
     }
 
+    /// For a grid of at most 64 blocks of [`SCREEN_NODES`] nodes: bit `b` set when block `b` has
+    /// a node out ([`NodeScreen::clean`] of every block in one call); `None` for a longer grid.
+    fn out_blocks(&self, grid: &[f64]) -> Option<u64> {
+        let per = 2 * SCREEN_NODES;
+        let blocks = grid.len().div_ceil(per);
+        if blocks > 64 {
+            return None;
+        }
+        let full = grid.len() / per;
+        let mut bits = 0u64;
+        #[cfg(target_arch = "x86_64")]
+        if std::arch::is_x86_feature_detected!("avx2") {
+            // SAFETY: the CPU has the feature the function is compiled for (checked above).
+            bits = unsafe { self.out_blocks_avx2(&grid[..full * per]) };
+        } else {
+            for (b, block) in grid[..full * per].chunks_exact(per).enumerate() {
+                bits |= u64::from(!self.clean(block)) << b;
+            }
+        }
+        #[cfg(not(target_arch = "x86_64"))]
+        for (b, block) in grid[..full * per].chunks_exact(per).enumerate() {
+            bits |= u64::from(!self.clean(block)) << b;
+        }
+        if full < blocks {
+            bits |= u64::from(!self.clean(&grid[full * per..])) << full;
+        }
+        Some(bits)
+    }
+
+    /// [`NodeScreen::out_blocks`] of whole blocks.
+    #[cfg(target_arch = "x86_64")]
+    #[target_feature(enable = "avx2")]
+    unsafe fn out_blocks_avx2(&self, grid: &[f64]) -> u64 {
+        let mut bits = 0u64;
+        for (b, block) in grid.chunks_exact(2 * SCREEN_NODES).enumerate() {
+            // SAFETY: the same CPU feature; a block is a multiple of four long.
+            bits |= u64::from(!unsafe { self.clean_avx2(block) }) << b;
+        }
+        bits
+    }
+
     /// Whether no node of `block` (interleaved position and velocity, an even length) is out.
     fn clean(&self, block: &[f64]) -> bool {
         #[cfg(target_arch = "x86_64")]
@@ -565,6 +616,7 @@ impl NodeScreen {
 
     #[cfg(target_arch = "x86_64")]
     #[target_feature(enable = "avx2")]
+    #[inline]
     unsafe fn clean_avx2(&self, block: &[f64]) -> bool {
         use std::arch::x86_64::*;
         // SAFETY: the arrays hold four values; `block` a multiple of four (checked by the caller).
@@ -956,7 +1008,7 @@ mod tests {
         ];
         let mut seen = [0usize; 2];
         for trial in 0..20_000 {
-            let nodes = 1 + trial % 9;
+            let nodes = 1 + trial % 29;
             let block: Vec<f64> = (0..2 * nodes)
                 .map(|i| {
                     let r = next();
@@ -977,6 +1029,19 @@ mod tests {
                     !(position && (y > hi || y < lo)) && !(speed && v.abs() > vd)
                 });
                 assert_eq!(sc.clean(&block), expected, "{block:?} {position} {speed}");
+                // The same verdicts from the whole-grid screen, block by block.
+                let bits = block
+                    .chunks(2 * SCREEN_NODES)
+                    .enumerate()
+                    .map(|(b, c)| {
+                        let bad = c.chunks_exact(2).any(|n| {
+                            let (y, v) = (n[0] + g, n[1] * inv_t);
+                            (position && (y > hi || y < lo)) || (speed && v.abs() > vd)
+                        });
+                        u64::from(bad) << b
+                    })
+                    .sum::<u64>();
+                assert_eq!(sc.out_blocks(&block), Some(bits), "{block:?}");
                 seen[usize::from(expected)] += 1;
             }
         }
