@@ -5,6 +5,34 @@ use crate::error::PlanError;
 use crate::io::{PlanInput, PlanOutput};
 use crate::planner::{PlanScratch, Planner};
 
+/// Whether some `q` (rows of `lo.len()` joints) is more than 1e-9 beyond its joint's bounds, by
+/// the test of [`Planner::position_violation`] (`max(lo - q, q - hi) > 1e-9`).
+fn any_outside(q: &[f64], lo: &[f64], hi: &[f64]) -> bool {
+    #[cfg(target_arch = "x86_64")]
+    if std::arch::is_x86_feature_detected!("avx2") {
+        // SAFETY: the CPU has the feature the function is compiled for (checked above).
+        return unsafe { any_outside_avx2(q, lo, hi) };
+    }
+    any_outside_body(q, lo, hi)
+}
+
+#[cfg(target_arch = "x86_64")]
+#[target_feature(enable = "avx2")]
+unsafe fn any_outside_avx2(q: &[f64], lo: &[f64], hi: &[f64]) -> bool {
+    any_outside_body(q, lo, hi)
+}
+
+#[inline(always)]
+fn any_outside_body(q: &[f64], lo: &[f64], hi: &[f64]) -> bool {
+    let mut out = false;
+    for row in q.chunks_exact(lo.len()) {
+        for ((&v, &l), &h) in row.iter().zip(lo).zip(hi) {
+            out |= (l - v).max(v - h) > 1e-9;
+        }
+    }
+    out
+}
+
 /// What the check between the samples found.
 #[derive(Clone, Copy, Debug, Default)]
 pub(crate) struct Between {
@@ -84,6 +112,14 @@ impl Planner {
     pub(crate) fn position_violation(&self, s: &PlanScratch) -> Option<PlanError> {
         let d = self.model.dof;
         let k = s.dec.times.len();
+        // Nearly every path is inside: the same test on every value first, without bookkeeping.
+        if !any_outside(
+            &s.dec.q[..k * d],
+            &self.robot.lower[..d],
+            &self.robot.upper[..d],
+        ) {
+            return None;
+        }
         let mut worst: Option<(f64, usize, f64)> = None;
         for i in 0..k {
             for j in 0..d {
