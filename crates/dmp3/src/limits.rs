@@ -365,17 +365,8 @@ impl Dmp {
                 let range = (hi - lo).max(1e-9);
                 let speed = vbound.zip(vdetect).zip(vmax);
                 let screen = NodeScreen::new(g, lo, hi, inv_t, with_position, vdetect);
-                let out_blocks = screen.out_blocks(&grid[..2 * (n + 1)]);
-                for k0 in (0..=n).step_by(SCREEN_NODES) {
-                    let k1 = (k0 + SCREEN_NODES).min(n + 1);
-                    let clean = match out_blocks {
-                        Some(bits) => bits & (1u64 << (k0 / SCREEN_NODES)) == 0,
-                        None => screen.clean(&grid[2 * k0..2 * k1]),
-                    };
-                    if clean {
-                        continue;
-                    }
-                    for k in k0..k1 {
+                screen.for_each_out(grid, n, |block| {
+                    for k in block {
                         if with_position {
                             let y = grid[2 * k] + g;
                             if y > hi || y < lo {
@@ -390,7 +381,7 @@ impl Dmp {
                             }
                         }
                     }
-                }
+                });
                 for b in bounds() {
                     let (k, d) = (node_of(b.s), b.derivative);
                     let v = value(w, k, d);
@@ -407,17 +398,8 @@ impl Dmp {
                 // A clean block (`NodeScreen`) adds nothing above 0 to either maximum.
                 let (mut p, mut v) = (0.0f64, 0.0f64);
                 let screen = NodeScreen::new(g, lo, hi, inv_t, with_position, vdetect);
-                let out_blocks = screen.out_blocks(&grid[..2 * (n + 1)]);
-                for k0 in (0..=n).step_by(SCREEN_NODES) {
-                    let k1 = (k0 + SCREEN_NODES).min(n + 1);
-                    let clean = match out_blocks {
-                        Some(bits) => bits & (1u64 << (k0 / SCREEN_NODES)) == 0,
-                        None => screen.clean(&grid[2 * k0..2 * k1]),
-                    };
-                    if clean {
-                        continue;
-                    }
-                    for k in k0..k1 {
+                screen.for_each_out(grid, n, |block| {
+                    for k in block {
                         if with_position {
                             let y = grid[2 * k] + g;
                             p = p.max(y - hi).max(lo - y);
@@ -426,7 +408,7 @@ impl Dmp {
                             v = v.max(((grid[2 * k + 1] * inv_t).abs() - vd) / vm);
                         }
                     }
-                }
+                });
                 let mut e = 0.0f64;
                 for b in bounds() {
                     let v = value(w, node_of(b.s), b.derivative);
@@ -556,6 +538,29 @@ impl NodeScreen {
             lo: [lo, -inf, lo, -inf],
             hi: [hi, inf, hi, inf],
             vd: [inf, vd, inf, vd],
+        }
+    }
+
+    /// Calls `f` with each node range (a block of [`SCREEN_NODES`] of the nodes `0..=n` of `grid`)
+    /// that has a node out, in order; the others need no node-by-node look.
+    #[inline(always)]
+    fn for_each_out(&self, grid: &[f64], n: usize, mut f: impl FnMut(std::ops::Range<usize>)) {
+        let range = |b: usize| b * SCREEN_NODES..((b + 1) * SCREEN_NODES).min(n + 1);
+        match self.out_blocks(&grid[..2 * (n + 1)]) {
+            Some(mut bits) => {
+                while bits != 0 {
+                    f(range(bits.trailing_zeros() as usize));
+                    bits &= bits - 1;
+                }
+            }
+            None => {
+                for b in 0..=n / SCREEN_NODES {
+                    let r = range(b);
+                    if !self.clean(&grid[2 * r.start..2 * r.end]) {
+                        f(r);
+                    }
+                }
+            }
         }
     }
 

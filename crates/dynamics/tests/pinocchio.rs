@@ -195,6 +195,21 @@ fn agrees_with_pinocchio() {
                 rnea(&model, &mut data, &s.q, &s.qd, &s.qdd).iter().copied(),
                 s.rnea.iter().copied(),
             );
+            // The four-lane RNEA (its own sine and cosine) must equal Pinocchio's too: the state
+            // in every lane.
+            let four = |v: &[f64]| v.repeat(tomp_dynamics::LANES);
+            let mut tau4 = vec![0.0; tomp_dynamics::LANES * model.nv];
+            tomp_dynamics::rnea4(
+                &model,
+                &mut data,
+                &four(&s.q),
+                &four(&s.qd),
+                &four(&s.qdd),
+                &mut tau4,
+            );
+            for lane in tau4.chunks_exact(model.nv) {
+                e[0] = e[0].max(rel(lane.iter().copied(), s.rnea.iter().copied()));
+            }
             e[1] = rel(
                 gravity(&model, &mut data, &s.q).iter().copied(),
                 s.gravity.iter().copied(),

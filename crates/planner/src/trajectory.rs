@@ -111,34 +111,8 @@ pub(crate) fn hermite5(
     out: (&mut [f64], &mut [f64], &mut [f64]),
 ) {
     let (q, qd, qdd) = out;
-    let h = t1 - t0;
-    let s = ((t - t0) / h).clamp(0.0, 1.0);
-    let (s2, s3, s4, s5) = (s * s, s * s * s, s * s * s * s, s * s * s * s * s);
-    let w0 = [
-        1.0 - 10.0 * s3 + 15.0 * s4 - 6.0 * s5,
-        s - 6.0 * s3 + 8.0 * s4 - 3.0 * s5,
-        0.5 * s2 - 1.5 * s3 + 1.5 * s4 - 0.5 * s5,
-        10.0 * s3 - 15.0 * s4 + 6.0 * s5,
-        -4.0 * s3 + 7.0 * s4 - 3.0 * s5,
-        0.5 * s3 - s4 + 0.5 * s5,
-    ];
-    let d1 = [
-        -30.0 * s2 + 60.0 * s3 - 30.0 * s4,
-        1.0 - 18.0 * s2 + 32.0 * s3 - 15.0 * s4,
-        s - 4.5 * s2 + 6.0 * s3 - 2.5 * s4,
-        30.0 * s2 - 60.0 * s3 + 30.0 * s4,
-        -12.0 * s2 + 28.0 * s3 - 15.0 * s4,
-        1.5 * s2 - 4.0 * s3 + 2.5 * s4,
-    ];
-    let d2 = [
-        -60.0 * s + 180.0 * s2 - 120.0 * s3,
-        -36.0 * s + 96.0 * s2 - 60.0 * s3,
-        1.0 - 9.0 * s + 18.0 * s2 - 10.0 * s3,
-        60.0 * s - 180.0 * s2 + 120.0 * s3,
-        -24.0 * s + 84.0 * s2 - 60.0 * s3,
-        3.0 * s - 12.0 * s2 + 10.0 * s3,
-    ];
-    let w = Weights5 { w0, d1, d2, h };
+    let w = Weights5::at((t0, t1), t);
+    let h = w.h;
     let mut first = 0;
     #[cfg(target_arch = "x86_64")]
     if std::arch::is_x86_feature_detected!("avx2") {
@@ -168,6 +142,40 @@ struct Weights5 {
     d1: [f64; 6],
     d2: [f64; 6],
     h: f64,
+}
+
+impl Weights5 {
+    /// The weights at `t` on `[t0, t1]` (clamped to the interval).
+    fn at((t0, t1): (f64, f64), t: f64) -> Self {
+        let h = t1 - t0;
+        let s = ((t - t0) / h).clamp(0.0, 1.0);
+        let (s2, s3, s4, s5) = (s * s, s * s * s, s * s * s * s, s * s * s * s * s);
+        let w0 = [
+            1.0 - 10.0 * s3 + 15.0 * s4 - 6.0 * s5,
+            s - 6.0 * s3 + 8.0 * s4 - 3.0 * s5,
+            0.5 * s2 - 1.5 * s3 + 1.5 * s4 - 0.5 * s5,
+            10.0 * s3 - 15.0 * s4 + 6.0 * s5,
+            -4.0 * s3 + 7.0 * s4 - 3.0 * s5,
+            0.5 * s3 - s4 + 0.5 * s5,
+        ];
+        let d1 = [
+            -30.0 * s2 + 60.0 * s3 - 30.0 * s4,
+            1.0 - 18.0 * s2 + 32.0 * s3 - 15.0 * s4,
+            s - 4.5 * s2 + 6.0 * s3 - 2.5 * s4,
+            30.0 * s2 - 60.0 * s3 + 30.0 * s4,
+            -12.0 * s2 + 28.0 * s3 - 15.0 * s4,
+            1.5 * s2 - 4.0 * s3 + 2.5 * s4,
+        ];
+        let d2 = [
+            -60.0 * s + 180.0 * s2 - 120.0 * s3,
+            -36.0 * s + 96.0 * s2 - 60.0 * s3,
+            1.0 - 9.0 * s + 18.0 * s2 - 10.0 * s3,
+            60.0 * s - 180.0 * s2 + 120.0 * s3,
+            -24.0 * s + 84.0 * s2 - 60.0 * s3,
+            3.0 * s - 12.0 * s2 + 10.0 * s3,
+        ];
+        Weights5 { w0, d1, d2, h }
+    }
 }
 
 /// [`hermite5`]'s joint loop four joints at a time (the same operations per joint: the sums
@@ -223,8 +231,8 @@ mod tests {
     use super::*;
 
     /// The interpolant of every joint is the same number whichever path computed it (four
-    /// joints per AVX2 register or one at a time): checked against the per-joint formula for
-    /// 1 to 9 joints at several times of an interval.
+    /// joints per AVX2 register or one at a time): checked against the per-joint sums of the
+    /// same weights for 1 to 9 joints at several times of an interval.
     #[test]
     fn hermite5_is_the_same_per_joint_formula_for_every_joint() {
         let val = |i: usize, k: usize| ((i * 7919 + k * 104_729) % 1013) as f64 * 3.1e-3 - 1.5;
@@ -241,9 +249,8 @@ mod tests {
                     t,
                     (&mut q, &mut qd, &mut qdd),
                 );
-                let h = t1 - t0;
-                let s = ((t - t0) / h).clamp(0.0, 1.0);
-                let (s2, s3, s4, s5) = (s * s, s * s * s, s * s * s * s, s * s * s * s * s);
+                let w = Weights5::at((t0, t1), t);
+                let h = w.h;
                 for j in 0..n {
                     let v = [
                         a0[j],
@@ -253,34 +260,10 @@ mod tests {
                         h * b1[j],
                         h * h * b2[j],
                     ];
-                    let w0 = [
-                        1.0 - 10.0 * s3 + 15.0 * s4 - 6.0 * s5,
-                        s - 6.0 * s3 + 8.0 * s4 - 3.0 * s5,
-                        0.5 * s2 - 1.5 * s3 + 1.5 * s4 - 0.5 * s5,
-                        10.0 * s3 - 15.0 * s4 + 6.0 * s5,
-                        -4.0 * s3 + 7.0 * s4 - 3.0 * s5,
-                        0.5 * s3 - s4 + 0.5 * s5,
-                    ];
-                    let d1 = [
-                        -30.0 * s2 + 60.0 * s3 - 30.0 * s4,
-                        1.0 - 18.0 * s2 + 32.0 * s3 - 15.0 * s4,
-                        s - 4.5 * s2 + 6.0 * s3 - 2.5 * s4,
-                        30.0 * s2 - 60.0 * s3 + 30.0 * s4,
-                        -12.0 * s2 + 28.0 * s3 - 15.0 * s4,
-                        1.5 * s2 - 4.0 * s3 + 2.5 * s4,
-                    ];
-                    let d2 = [
-                        -60.0 * s + 180.0 * s2 - 120.0 * s3,
-                        -36.0 * s + 96.0 * s2 - 60.0 * s3,
-                        1.0 - 9.0 * s + 18.0 * s2 - 10.0 * s3,
-                        60.0 * s - 180.0 * s2 + 120.0 * s3,
-                        -24.0 * s + 84.0 * s2 - 60.0 * s3,
-                        3.0 * s - 12.0 * s2 + 10.0 * s3,
-                    ];
                     let dot = |w: &[f64; 6]| w.iter().zip(&v).map(|(x, y)| x * y).sum::<f64>();
-                    assert_eq!(q[j], dot(&w0), "{n} joints, joint {j}, t {t}");
-                    assert_eq!(qd[j], dot(&d1) / h, "{n} joints, joint {j}, t {t}");
-                    assert_eq!(qdd[j], dot(&d2) / (h * h), "{n} joints, joint {j}, t {t}");
+                    assert_eq!(q[j], dot(&w.w0), "{n} joints, joint {j}, t {t}");
+                    assert_eq!(qd[j], dot(&w.d1) / h, "{n} joints, joint {j}, t {t}");
+                    assert_eq!(qdd[j], dot(&w.d2) / (h * h), "{n} joints, joint {j}, t {t}");
                 }
             }
         }
