@@ -52,6 +52,14 @@ fn main() -> Result<(), Box<dyn std::error::Error>> {
         };
         planner = planner.with_settings(settings)?;
     }
+    // Other settings for an experiment: `TOMP_LATENCY_SETTINGS` holds a TOML table of
+    // `PlanSettings` fields (the others keep their defaults).
+    if let Ok(text) = std::env::var("TOMP_LATENCY_SETTINGS") {
+        let mut table = toml::Table::try_from(planner.settings())?;
+        table.extend(text.parse::<toml::Table>()?);
+        let settings: tomp_planner::PlanSettings = table.try_into()?;
+        planner = planner.with_settings(settings)?;
+    }
     let d = planner.robot().nv;
     let doc: serde_json::Value = serde_json::from_str(&std::fs::read_to_string(queries)?)?;
     let list = doc["queries"]

@@ -211,6 +211,92 @@ fn rot_about(r: &M3, k: AxisKind, axis: &V3, s: X, c: X) -> XM {
     }
 }
 
+/// A joint's rotation `R = rot · Rot(axis, q)` per lane, as the recursion applies it.
+///
+/// For a revolute joint whose fixed rotation is exactly the identity and whose axis is a
+/// coordinate axis (`Body::plane_axis`; every joint of an arm whose URDF origins have zero
+/// `rpy`), `R` is a plane rotation by `(s, c)` about axis `axis` (the sine negated for a
+/// negative axis, as in [`rot_about`]): its products skip the entries of the full matrix that
+/// are exactly 0 or 1. They keep the full matrix's products and sums in the same order, minus
+/// terms that are exactly zero, so they equal [`XM::tr_mul`] / [`XM::mul`] of the matrix
+/// [`rot_about`] builds up to the sign of a zero result (tested bit for bit).
+// Kept by value in a reused per-body buffer: boxing the full matrix would allocate per joint.
+#[allow(clippy::large_enum_variant)]
+#[derive(Clone, Copy, Debug)]
+enum Frame {
+    Full(XM),
+    Plane { axis: usize, s: X, c: X },
+}
+
+impl Default for Frame {
+    fn default() -> Self {
+        Frame::Full(XM::default())
+    }
+}
+
+impl Frame {
+    /// The frame of body `b` at joint positions `qi`, and its origin in the parent frame.
+    #[inline(always)]
+    fn of(b: &crate::model::Body, qi: X, general: bool) -> (Frame, XV) {
+        match b.kind {
+            JointKind::Prismatic => {
+                let off = const_mul(&b.rot, &XV::scale(&b.axis, qi));
+                (
+                    Frame::Full(XM([
+                        XM::col(&b.rot, 0),
+                        XM::col(&b.rot, 1),
+                        XM::col(&b.rot, 2),
+                    ])),
+                    XV::splat(&b.pos) + off,
+                )
+            }
+            JointKind::Revolute | JointKind::Continuous => {
+                let (s, c) = sin_cos4(qi);
+                let frame = match b.plane_axis {
+                    Some(k) if !general => {
+                        let (axis, neg) = match k {
+                            AxisKind::X => (0, false),
+                            AxisKind::Y => (1, false),
+                            AxisKind::Z => (2, false),
+                            AxisKind::NegX => (0, true),
+                            AxisKind::NegY => (1, true),
+                            _ => (2, true),
+                        };
+                        let s = if neg { -s } else { s };
+                        Frame::Plane { axis, s, c }
+                    }
+                    _ => Frame::Full(rot_about(&b.rot, b.axis_kind, &b.axis, s, c)),
+                };
+                (frame, XV::splat(&b.pos))
+            }
+        }
+    }
+
+    /// `Rᵀ v`.
+    #[inline(always)]
+    fn tr_mul(&self, v: &XV) -> XV {
+        let [v0, v1, v2] = v.0;
+        match *self {
+            Frame::Full(ref r) => r.tr_mul(v),
+            Frame::Plane { axis: 0, s, c } => XV([v0, c * v1 + s * v2, c * v2 - s * v1]),
+            Frame::Plane { axis: 1, s, c } => XV([c * v0 - s * v2, v1, s * v0 + c * v2]),
+            Frame::Plane { s, c, .. } => XV([c * v0 + s * v1, c * v1 - s * v0, v2]),
+        }
+    }
+
+    /// `R v`.
+    #[inline(always)]
+    fn mul(&self, v: &XV) -> XV {
+        let [v0, v1, v2] = v.0;
+        match *self {
+            Frame::Full(ref r) => r.mul(v),
+            Frame::Plane { axis: 0, s, c } => XV([v0, c * v1 - s * v2, s * v1 + c * v2]),
+            Frame::Plane { axis: 1, s, c } => XV([c * v0 + s * v2, v1, c * v2 - s * v0]),
+            Frame::Plane { s, c, .. } => XV([c * v0 - s * v1, s * v0 + c * v1, v2]),
+        }
+    }
+}
+
 /// Largest |x| that [`sin_cos4`] reduces itself (k = round(2x/π) < 2^19 keeps every `k * PIO2_*`
 /// product exact); beyond it, or for a non-finite x, the standard library's per lane.
 const SINCOS_RANGE: f64 = 1e5;
@@ -286,7 +372,7 @@ pub(crate) fn sin_cos4(x: X) -> (X, X) {
 pub(crate) struct BatchBuffers {
     f_n: Vec<XV>,
     f_f: Vec<XV>,
-    r: Vec<XM>,
+    r: Vec<Frame>,
     p: Vec<XV>,
 }
 
@@ -295,7 +381,7 @@ impl BatchBuffers {
         BatchBuffers {
             f_n: vec![XV::default(); n],
             f_f: vec![XV::default(); n],
-            r: vec![XM::default(); n],
+            r: vec![Frame::default(); n],
             p: vec![XV::default(); n],
         }
     }
@@ -309,6 +395,61 @@ impl BatchBuffers {
 /// # Panics
 /// If a slice is not `4 nv` long.
 pub fn rnea4(model: &Model, data: &mut Data, q: &[f64], qd: &[f64], qdd: &[f64], tau: &mut [f64]) {
+    batch(model, data, [q, qd, qdd], tau, None, Pass::Full);
+}
+
+/// [`rnea4`], and in `rigid` the same torques without friction: bit for bit what [`rnea4`]
+/// gives for the model with [`crate::Friction::Off`] (up to the sign of a zero), from the same
+/// pass (a planner that checks the torque with friction and splits it by time-scaling class
+/// needs both).
+///
+/// # Panics
+/// If a slice is not `4 nv` long.
+pub fn rnea4_rigid(
+    model: &Model,
+    data: &mut Data,
+    [q, qd, qdd]: [&[f64]; 3],
+    tau: &mut [f64],
+    rigid: &mut [f64],
+) {
+    assert_eq!(
+        rigid.len(),
+        LANES * model.nv,
+        "rigid must hold {LANES} states"
+    );
+    batch(model, data, [q, qd, qdd], tau, Some(rigid), Pass::Full);
+}
+
+/// The gravity torques of four configurations `q` (state-major, as [`rnea4`]) into `tau`:
+/// [`rnea4`] at zero velocity and acceleration (every friction model is zero at rest), with the
+/// terms that are zero there left out (equal to it up to the sign of a zero).
+///
+/// # Panics
+/// If a slice is not `4 nv` long.
+pub fn gravity4(model: &Model, data: &mut Data, q: &[f64], tau: &mut [f64]) {
+    batch(model, data, [q, q, q], tau, None, Pass::Gravity);
+}
+
+/// What a pass of [`batch`] computes.
+#[derive(Clone, Copy, PartialEq, Eq)]
+enum Pass {
+    /// Inverse dynamics (plane frames where they apply).
+    Full,
+    /// Gravity only: velocities and accelerations taken as zero.
+    Gravity,
+    /// Inverse dynamics with every frame a full matrix (the reference of the tests).
+    #[cfg(test)]
+    General,
+}
+
+fn batch(
+    model: &Model,
+    data: &mut Data,
+    [q, qd, qdd]: [&[f64]; 3],
+    tau: &mut [f64],
+    rigid: Option<&mut [f64]>,
+    pass: Pass,
+) {
     let n = model.nv;
     for (what, v) in [
         ("q", q.len()),
@@ -328,23 +469,40 @@ pub fn rnea4(model: &Model, data: &mut Data, q: &[f64], qd: &[f64], qdd: &[f64],
     #[cfg(target_arch = "x86_64")]
     if std::arch::is_x86_feature_detected!("avx2") {
         // SAFETY: the CPU has the feature the function is compiled for (checked above).
-        unsafe { rnea4_avx2(model, &mut data.batch, q, qd, qdd, tau) };
+        unsafe { batch_avx2(model, &mut data.batch, [q, qd, qdd], tau, rigid, pass) };
         return;
     }
-    rnea4_body(model, &mut data.batch, q, qd, qdd, tau);
+    batch_body(model, &mut data.batch, [q, qd, qdd], tau, rigid, pass);
 }
 
 #[cfg(target_arch = "x86_64")]
 #[target_feature(enable = "avx2")]
-unsafe fn rnea4_avx2(
+unsafe fn batch_avx2(
     model: &Model,
     b: &mut BatchBuffers,
-    q: &[f64],
-    qd: &[f64],
-    qdd: &[f64],
+    states: [&[f64]; 3],
     tau: &mut [f64],
+    rigid: Option<&mut [f64]>,
+    pass: Pass,
 ) {
-    rnea4_body(model, b, q, qd, qdd, tau);
+    batch_body(model, b, states, tau, rigid, pass);
+}
+
+#[inline(always)]
+fn batch_body(
+    model: &Model,
+    b: &mut BatchBuffers,
+    states: [&[f64]; 3],
+    tau: &mut [f64],
+    rigid: Option<&mut [f64]>,
+    pass: Pass,
+) {
+    match pass {
+        Pass::Gravity => gravity4_body(model, b, states[0], tau),
+        Pass::Full => rnea4_body(model, b, states, tau, rigid, false),
+        #[cfg(test)]
+        Pass::General => rnea4_body(model, b, states, tau, rigid, true),
+    }
 }
 
 /// Joint `i` of the four states in `v` (`nv = n` values each).
@@ -363,14 +521,63 @@ fn inertia_mul(inertia: &crate::spatial::SpatialInertia, w: &XV, v: &XV) -> (XV,
     )
 }
 
+/// The backward pass: body forces `buf.f_n`, `buf.f_f` (moment, force) projected on the joint
+/// axes and carried to the parents. With `states = Some((qd, qdd))` each joint torque gets its
+/// armature and friction terms (and `rigid`, if given, the torque without friction); without,
+/// the torques are those at rest.
+#[inline(always)]
+fn backward(
+    model: &Model,
+    buf: &mut BatchBuffers,
+    tau: &mut [f64],
+    states: Option<(&[f64], &[f64])>,
+    mut rigid: Option<&mut [f64]>,
+) {
+    let n = model.nv;
+    for i in (0..n).rev() {
+        let b = &model.bodies[i];
+        let (fni, ffi) = (buf.f_n[i], buf.f_f[i]);
+        let t = match b.kind {
+            JointKind::Prismatic => ffi.dot_const(&b.axis),
+            _ => fni.dot_const(&b.axis),
+        };
+        match (states, rigid.as_deref_mut()) {
+            (None, _) => {
+                for l in 0..LANES {
+                    tau[l * n + i] = t.0[l];
+                }
+            }
+            (Some((qd, qdd)), None) => {
+                for l in 0..LANES {
+                    let a = model.armature[i] * qdd[l * n + i];
+                    tau[l * n + i] = t.0[l] + (a + model.friction_j(i, qd[l * n + i]));
+                }
+            }
+            (Some((qd, qdd)), Some(rigid)) => {
+                for l in 0..LANES {
+                    let a = model.armature[i] * qdd[l * n + i];
+                    rigid[l * n + i] = t.0[l] + a;
+                    tau[l * n + i] = t.0[l] + (a + model.friction_j(i, qd[l * n + i]));
+                }
+            }
+        }
+        if i > 0 {
+            let r = &buf.r[i];
+            let rf = r.mul(&ffi);
+            buf.f_f[i - 1] += rf;
+            buf.f_n[i - 1] += r.mul(&fni) + buf.p[i].cross(&rf);
+        }
+    }
+}
+
 #[inline(always)]
 fn rnea4_body(
     model: &Model,
     buf: &mut BatchBuffers,
-    q: &[f64],
-    qd: &[f64],
-    qdd: &[f64],
+    [q, qd, qdd]: [&[f64]; 3],
     tau: &mut [f64],
+    rigid: Option<&mut [f64]>,
+    general: bool,
 ) {
     let n = model.nv;
     let zero = XV::default();
@@ -378,23 +585,7 @@ fn rnea4_body(
     let mut dv = XV::splat(&-model.gravity);
     for i in 0..n {
         let b = &model.bodies[i];
-        let qi = lane(q, n, i);
-        let (r, p) = match b.kind {
-            JointKind::Prismatic => {
-                let off = const_mul(&b.rot, &XV::scale(&b.axis, qi));
-                (
-                    XM([XM::col(&b.rot, 0), XM::col(&b.rot, 1), XM::col(&b.rot, 2)]),
-                    XV::splat(&b.pos) + off,
-                )
-            }
-            JointKind::Revolute | JointKind::Continuous => {
-                let (s, c) = sin_cos4(qi);
-                (
-                    rot_about(&b.rot, b.axis_kind, &b.axis, s, c),
-                    XV::splat(&b.pos),
-                )
-            }
-        };
+        let (r, p) = Frame::of(b, lane(q, n, i), general);
         let (qdi, qddi) = (lane(qd, n, i), lane(qdd, n, i));
         let aq = XV::scale(&b.axis, qdi);
         let mut wi = r.tr_mul(&w);
@@ -421,30 +612,177 @@ fn rnea4_body(
         buf.p[i] = p;
         (w, v, dw, dv) = (wi, vi, dwi, dvi);
     }
-    for i in (0..n).rev() {
+    backward(model, buf, tau, Some((qd, qdd)), rigid);
+}
+
+/// [`rnea4_body`] at zero velocity and acceleration: `w = v = dw = 0` all the way, so the
+/// acceleration is gravity carried through the frames and each body's force is its weight
+/// (`f_n = h × dv`, `f_f = m dv`).
+#[inline(always)]
+fn gravity4_body(model: &Model, buf: &mut BatchBuffers, q: &[f64], tau: &mut [f64]) {
+    let n = model.nv;
+    let mut dv = XV::splat(&-model.gravity);
+    for i in 0..n {
         let b = &model.bodies[i];
-        let (fni, ffi) = (buf.f_n[i], buf.f_f[i]);
-        let t = match b.kind {
-            JointKind::Prismatic => ffi.dot_const(&b.axis),
-            _ => fni.dot_const(&b.axis),
-        };
-        let (qdi, qddi) = (lane(qd, n, i), lane(qdd, n, i));
-        for l in 0..LANES {
-            tau[l * n + i] =
-                t.0[l] + (model.armature[i] * qddi.0[l] + model.friction_j(i, qdi.0[l]));
-        }
-        if i > 0 {
-            let r = &buf.r[i];
-            let rf = r.mul(&ffi);
-            buf.f_f[i - 1] += rf;
-            buf.f_n[i - 1] += r.mul(&fni) + buf.p[i].cross(&rf);
-        }
+        let (r, p) = Frame::of(b, lane(q, n, i), false);
+        let dvi = r.tr_mul(&dv);
+        let inertia = &model.inertias[i];
+        buf.f_n[i] = XV::const_cross(&inertia.h, &dvi);
+        buf.f_f[i] = XV([
+            dvi.0[0] * inertia.m,
+            dvi.0[1] * inertia.m,
+            dvi.0[2] * inertia.m,
+        ]);
+        buf.r[i] = r;
+        buf.p[i] = p;
+        dv = dvi;
     }
+    backward(model, buf, tau, None, None);
 }
 
 #[cfg(test)]
 mod tests {
     use super::*;
+    use crate::{Friction, Payload};
+    use rand::{Rng, SeedableRng};
+    use rand_chacha::ChaCha8Rng;
+
+    /// A chain of revolute joints about the given axes with zero-`rpy` origins (every joint a
+    /// plane-frame joint), a prismatic joint in the middle, viscous and Coulomb friction.
+    fn plane_chain(axes: &[&str]) -> String {
+        let mut s = String::from("<robot name=\"plane\">\n<link name=\"l0\"/>\n");
+        for (i, axis) in axes.iter().enumerate() {
+            let kind = if i == 2 { "prismatic" } else { "revolute" };
+            let (a, b) = (i + 1, 0.03 * (i as f64 + 1.0));
+            s += &format!(
+                "<link name=\"l{a}\"><inertial><origin xyz=\"{b} -0.02 0.05\" rpy=\"0 0 0\"/>\
+                 <mass value=\"{}\"/><inertia ixx=\"0.03\" ixy=\"0.001\" ixz=\"-0.002\" \
+                 iyy=\"0.04\" iyz=\"0.003\" izz=\"0.05\"/></inertial></link>\n\
+                 <joint name=\"j{a}\" type=\"{kind}\"><parent link=\"l{i}\"/>\
+                 <child link=\"l{a}\"/><origin xyz=\"0.1 {b} 0.2\" rpy=\"0 0 0\"/>\
+                 <axis xyz=\"{axis}\"/><limit lower=\"-3\" upper=\"3\" effort=\"100\" \
+                 velocity=\"3\"/><dynamics damping=\"0.4\" friction=\"1.5\"/></joint>\n",
+                1.0 + i as f64
+            );
+        }
+        s + "</robot>"
+    }
+
+    fn plane_models() -> Vec<(&'static str, crate::Model)> {
+        let irb = include_str!("../../../fixtures/robots/irb1100_4_058.urdf");
+        let axes = [
+            "1 0 0", "0 1 0", "0 0 1", "-1 0 0", "0 -1 0", "0 0 -1", "0 0 1",
+        ];
+        let mut out = vec![
+            ("irb1100", crate::Model::from_urdf_str(irb).unwrap()),
+            (
+                "plane chain",
+                crate::Model::from_urdf_str(&plane_chain(&axes)).unwrap(),
+            ),
+        ];
+        let mut with_payload = out[0].1.clone();
+        with_payload
+            .set_payload(&Payload::point_mass(
+                3.0,
+                crate::spatial::V3::new(0.05, -0.1, 0.08),
+            ))
+            .unwrap();
+        out.push(("irb1100 + payload", with_payload));
+        out
+    }
+
+    fn states(rng: &mut ChaCha8Rng, n: usize, a: f64) -> Vec<f64> {
+        (0..LANES * n).map(|_| rng.random_range(-a..a)).collect()
+    }
+
+    /// Same values, a zero of either sign counting as equal (`==` on f64).
+    fn assert_same(what: &str, a: &[f64], b: &[f64]) {
+        for (k, (x, y)) in a.iter().zip(b).enumerate() {
+            assert!(x == y, "{what}[{k}]: {x:e} vs {y:e}");
+        }
+    }
+
+    /// The plane frames against the full matrices of `rot_about`, bit for bit, on models whose
+    /// joints all have them (every positive and negative coordinate axis, a prismatic joint,
+    /// the IRB 1100 with and without a payload), with each friction model.
+    #[test]
+    fn plane_frames_equal_the_full_rotation_matrices() {
+        let mut rng = ChaCha8Rng::seed_from_u64(5);
+        for (name, mut model) in plane_models() {
+            let n = model.nv;
+            let planes = model
+                .bodies
+                .iter()
+                .filter(|b| b.plane_axis.is_some())
+                .count();
+            assert!(
+                planes + 1 >= n,
+                "{name}: {planes} plane-frame joints of {n}"
+            );
+            let mut data = Data::new(&model);
+            for friction in [Friction::Exact, Friction::Off] {
+                model.set_friction(friction).unwrap();
+                for _ in 0..50 {
+                    let (q, qd, qdd) = (
+                        states(&mut rng, n, 3.0),
+                        states(&mut rng, n, 4.0),
+                        states(&mut rng, n, 30.0),
+                    );
+                    let (mut fast, mut general) = (vec![0.0; LANES * n], vec![0.0; LANES * n]);
+                    rnea4(&model, &mut data, &q, &qd, &qdd, &mut fast);
+                    batch(
+                        &model,
+                        &mut data,
+                        [&q, &qd, &qdd],
+                        &mut general,
+                        None,
+                        Pass::General,
+                    );
+                    assert_same(name, &fast, &general);
+                    assert!(fast.iter().all(|t| t.is_finite() && *t != 0.0));
+                }
+            }
+        }
+    }
+
+    /// `rnea4_rigid`: the torques of `rnea4`, and the rigid part equal to `rnea4` of the model
+    /// without friction; `gravity4` equal to `rnea4` at rest.
+    #[test]
+    fn rigid_part_and_gravity_equal_the_full_pass() {
+        let mut rng = ChaCha8Rng::seed_from_u64(6);
+        for (name, mut model) in plane_models() {
+            let n = model.nv;
+            let mut rigid_model = model.clone();
+            rigid_model.set_friction(Friction::Off).unwrap();
+            model.set_friction(Friction::Exact).unwrap();
+            let mut data = Data::new(&model);
+            let zeros = vec![0.0; LANES * n];
+            for _ in 0..50 {
+                let (q, qd, qdd) = (
+                    states(&mut rng, n, 3.0),
+                    states(&mut rng, n, 4.0),
+                    states(&mut rng, n, 30.0),
+                );
+                let mut buf = [0, 1, 2, 3, 4].map(|_| vec![f64::NAN; LANES * n]);
+                let [tau, rigid, tau_ref, rigid_ref, gravity] = &mut buf;
+                rnea4_rigid(&model, &mut data, [&q, &qd, &qdd], tau, rigid);
+                rnea4(&model, &mut data, &q, &qd, &qdd, tau_ref);
+                rnea4(&rigid_model, &mut data, &q, &qd, &qdd, rigid_ref);
+                assert_same(name, tau, tau_ref);
+                assert_same(name, rigid, rigid_ref);
+                assert!(
+                    tau.iter().zip(rigid.iter()).any(|(a, b)| a != b),
+                    "{name}: no friction"
+                );
+                gravity4(&rigid_model, &mut data, &q, gravity);
+                rnea4(&rigid_model, &mut data, &q, &zeros, &zeros, rigid_ref);
+                assert_same(name, gravity, rigid_ref);
+                // At rest the friction model adds nothing either.
+                gravity4(&model, &mut data, &q, rigid);
+                assert_same(name, gravity, rigid);
+            }
+        }
+    }
 
     /// Against the standard library on a dense grid over ±40 rad, at the multiples of π/4 (the
     /// reduction's boundaries) and their neighbours, and past the reduced range.

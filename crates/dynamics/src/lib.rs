@@ -157,7 +157,7 @@ pub use algorithms::{
     aba, compute_rnea_derivatives, crba, gravity, kinetic_energy, nonlinear_effects,
     potential_energy, rnea,
 };
-pub use batch::{LANES, rnea4};
+pub use batch::{LANES, gravity4, rnea4, rnea4_rigid};
 pub use data::Data;
 pub use error::DynamicsError;
 pub use kinematics::{forward_kinematics, jacobian, tool_pose};

@@ -39,6 +39,18 @@ pub(crate) struct Body {
     pub rot: M3,
     /// Origin of the joint frame in the previous body frame, m.
     pub pos: V3,
+    /// A revolute joint whose fixed rotation `rot` is exactly the identity and whose axis is a
+    /// coordinate axis (`X`, `Y`, `Z` or their negatives): its joint rotation is a plane rotation
+    /// (see `batch::Frame`). `None` otherwise.
+    pub plane_axis: Option<AxisKind>,
+}
+
+impl Body {
+    /// The `plane_axis` of a joint of `kind` with fixed rotation `rot` and axis kind `axis`.
+    pub(crate) fn plane_axis_of(kind: JointKind, rot: &M3, axis: AxisKind) -> Option<AxisKind> {
+        let revolute = matches!(kind, JointKind::Revolute | JointKind::Continuous);
+        (revolute && axis != AxisKind::General && *rot == M3::identity()).then_some(axis)
+    }
 }
 
 /// Friction model applied by [`rnea`](crate::rnea), [`aba`](crate::aba) and the derivatives.

@@ -295,6 +295,7 @@ pub(crate) fn build(xml: &str, spec: &ChainSpec) -> Result<Model, DynamicsError>
                     axis_kind: axis_kind(&axis),
                     rot: r,
                     pos: p,
+                    plane_axis: Body::plane_axis_of(kind, &r, axis_kind(&axis)),
                 });
                 joint_names.push(j.name.clone());
                 link_names.push(j.child.link.clone());

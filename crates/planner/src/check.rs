@@ -161,19 +161,25 @@ impl Planner {
         s.work.full_checks += 1;
         // Every entry is written below: no zeroing first.
         tau.resize(k * d, 0.0);
-        // Four samples per RNEA pass (`rnea4`), the last few one by one.
+        // Four samples per RNEA pass (`rnea4_rigid`: the rigid part kept for a time-scaling
+        // split of the same decode), the last few one by one.
         let batched = k / LANES * LANES;
+        s.rigid_tau.resize(batched * d, 0.0);
         for i in (0..batched).step_by(LANES) {
             let r = i * d..(i + LANES) * d;
-            tomp_dynamics::rnea4(
+            tomp_dynamics::rnea4_rigid(
                 &s.full,
                 &mut s.data,
-                &s.dec.q[r.clone()],
-                &s.dec.qd[r.clone()],
-                &s.dec.qdd[r.clone()],
-                &mut tau[r],
+                [
+                    &s.dec.q[r.clone()],
+                    &s.dec.qd[r.clone()],
+                    &s.dec.qdd[r.clone()],
+                ],
+                &mut tau[r.clone()],
+                &mut s.rigid_tau[r],
             );
         }
+        s.rigid_of = Some(s.epoch);
         for i in batched..k {
             let r = i * d..(i + 1) * d;
             let t = tomp_dynamics::rnea(
@@ -231,6 +237,8 @@ impl Planner {
         let tr = &mut out.trajectory;
         tr.dof = self.model.dof;
         tr.dt = self.model.dt;
+        // `s.dec` no longer holds the checked decode.
+        s.rigid_of = None;
         std::mem::swap(&mut tr.times, &mut s.dec.times);
         std::mem::swap(&mut tr.q, &mut s.dec.q);
         std::mem::swap(&mut tr.qd, &mut s.dec.qd);

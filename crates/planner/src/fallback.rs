@@ -176,6 +176,7 @@ impl Planner {
                 tau: 1.0,
                 tail: 0.0,
             };
+            s.epoch += 1;
             if self
                 .dmp
                 .decode_into_with(&out.primitive, &opts, &mut s.dec, &mut s.dec_scratch)
@@ -271,6 +272,7 @@ impl Planner {
         s: &mut PlanScratch,
     ) {
         let smp = traj.sample(dy, self.model.dt / scale);
+        s.epoch += 1;
         s.dec.n_joints = self.model.dof;
         s.dec.times.clear();
         s.dec.times.extend(smp.t.iter().map(|t| t * scale));

@@ -58,12 +58,24 @@ pub struct PlanScratch {
     pub(crate) pending: Vec<tomp_dmp3::WarpSegment>,
     /// What the current plan has done so far.
     pub(crate) work: PlanWork,
+    /// Decodes made with this scratch (never reset): names the decode in `dec`.
+    pub(crate) epoch: u64,
+    /// Rigid torques (friction off) of the samples of decode `rigid_of`, from its full check
+    /// ([`tomp_dynamics::rnea4_rigid`]; the batched samples only).
+    pub(crate) rigid_tau: Vec<f64>,
+    pub(crate) rigid_of: Option<u64>,
 }
 
 impl PlanScratch {
-    /// The exact time-scaling split ([`TorqueSplit::compute`]) of the decode in `dec`.
+    /// The exact time-scaling split ([`TorqueSplit::compute`]) of the decode in `dec`, from the
+    /// rigid torques of its full check when it had one.
     pub(crate) fn compute_split(&mut self) {
         self.work.splits += 1;
+        let known: &[f64] = if self.rigid_of == Some(self.epoch) {
+            &self.rigid_tau
+        } else {
+            &[]
+        };
         let PlanScratch {
             split,
             rigid,
@@ -71,7 +83,7 @@ impl PlanScratch {
             dec,
             ..
         } = self;
-        split.compute(rigid, data, &dec.q, &dec.qd, &dec.qdd);
+        split.compute_with(rigid, data, [&dec.q, &dec.qd, &dec.qdd], known);
     }
 }
 
@@ -239,6 +251,9 @@ impl Planner {
             warp: TimeWarp::with_capacity(WARP_CAPACITY),
             pending: Vec::with_capacity(crate::slowdown::MAX_CLUSTERS + 1),
             work: PlanWork::default(),
+            epoch: 0,
+            rigid_tau: Vec::with_capacity(cap * d),
+            rigid_of: None,
             dec: tomp_dmp3::Trajectory {
                 n_joints: d,
                 times: reserve(cap),
@@ -331,6 +346,7 @@ impl Planner {
             tail: 0.0,
         };
         s.work.decodes += 1;
+        s.epoch += 1;
         self.dmp
             .decode_warped_into_with(prim, &opts, &s.warp, &mut s.dec, &mut s.dec_scratch)?;
         s.work.integrations += u32::from(!s.dec_scratch.reused_grid());

@@ -29,8 +29,6 @@ pub struct TorqueSplit {
     samples: usize,
     fric_buf: Vec<f64>,
     qd_buf: Vec<f64>,
-    /// Zero velocities and accelerations of the gravity pass (`LANES` states).
-    zeros: Vec<f64>,
 }
 
 impl TorqueSplit {
@@ -44,15 +42,28 @@ impl TorqueSplit {
             samples: 0,
             fric_buf: vec![0.0; nv],
             qd_buf: vec![0.0; nv],
-            zeros: vec![0.0; tomp_dynamics::LANES * nv],
         }
     }
 
     /// Fills the split for samples `q, qd, qdd` (row-major, `nv` per row). `rigid` must be the
     /// robot model with friction switched off (payload set); `data` its workspace. Four samples
-    /// per RNEA pass ([`tomp_dynamics::rnea4`]): the torque, then the gravity (zero velocity and
-    /// acceleration); the last few samples one by one.
+    /// per RNEA pass ([`tomp_dynamics::rnea4`]): the torque, then the gravity
+    /// ([`tomp_dynamics::gravity4`]); the last few samples one by one.
     pub fn compute(&mut self, rigid: &Model, data: &mut Data, q: &[f64], qd: &[f64], qdd: &[f64]) {
+        self.compute_with(rigid, data, [q, qd, qdd], &[]);
+    }
+
+    /// [`TorqueSplit::compute`] given the rigid torques (friction off) of the first
+    /// `known.len() / nv` samples, a multiple of [`tomp_dynamics::LANES`] (what
+    /// [`tomp_dynamics::rnea4_rigid`] gave the full check of the same samples): only the
+    /// gravity is computed for those, bit for bit the same split.
+    pub fn compute_with(
+        &mut self,
+        rigid: &Model,
+        data: &mut Data,
+        [q, qd, qdd]: [&[f64]; 3],
+        known: &[f64],
+    ) {
         use tomp_dynamics::LANES;
         debug_assert!(matches!(rigid.friction, Friction::Off));
         let n = self.nv;
@@ -64,27 +75,22 @@ impl TorqueSplit {
         for v in [&mut self.inertial, &mut self.gravity] {
             v.resize(len, 0.0);
         }
-        self.zeros.clear();
-        self.zeros.resize(LANES * n, 0.0);
         let batched = self.samples / LANES * LANES;
+        let have = known.len().min(batched * n) / (LANES * n) * (LANES * n);
+        self.inertial[..have].copy_from_slice(&known[..have]);
         for k in (0..batched).step_by(LANES) {
             let r = k * n..(k + LANES) * n;
-            tomp_dynamics::rnea4(
-                rigid,
-                data,
-                &q[r.clone()],
-                &qd[r.clone()],
-                &qdd[r.clone()],
-                &mut self.inertial[r.clone()],
-            );
-            tomp_dynamics::rnea4(
-                rigid,
-                data,
-                &q[r.clone()],
-                &self.zeros,
-                &self.zeros,
-                &mut self.gravity[r],
-            );
+            if r.end > have {
+                tomp_dynamics::rnea4(
+                    rigid,
+                    data,
+                    &q[r.clone()],
+                    &qd[r.clone()],
+                    &qdd[r.clone()],
+                    &mut self.inertial[r.clone()],
+                );
+            }
+            tomp_dynamics::gravity4(rigid, data, &q[r.clone()], &mut self.gravity[r]);
         }
         for k in batched..self.samples {
             let r = k * n..(k + 1) * n;
