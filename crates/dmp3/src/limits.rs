@@ -77,6 +77,8 @@ pub struct LimitScratch {
     grid0: Vec<f64>,
     /// Per row of C: (node, derivative, scale) of its basis response (see [`GridKernel`]).
     row_nodes: Vec<(usize, usize, f64)>,
+    /// Each node bound's value at the weights before the correction (kernel path).
+    base: Vec<f64>,
 }
 
 impl LimitScratch {
@@ -98,6 +100,7 @@ impl LimitScratch {
             grid: Vec::with_capacity(2 * (settings.rk4_steps + 1)),
             grid0: Vec::with_capacity(2 * (settings.rk4_steps + 1)),
             row_nodes: Vec::with_capacity(r),
+            base: Vec::new(),
         }
     }
 }
@@ -195,7 +198,7 @@ impl Dmp {
         limits: &PathLimits<'_>,
         scratch: &mut LimitScratch,
     ) -> Result<LimitCorrection, Error> {
-        self.keep_within_impl(prim, limits, scratch, None)
+        self.keep_within_impl(prim, limits, scratch, None, true)
     }
 
     /// [`Dmp::keep_within_with`] for a primitive just decoded with `decoded` (a reusable scratch
@@ -210,7 +213,7 @@ impl Dmp {
         scratch: &mut LimitScratch,
         decoded: &crate::DecodeScratch,
     ) -> Result<LimitCorrection, Error> {
-        self.keep_within_impl(prim, limits, scratch, Some(decoded))
+        self.keep_within_impl(prim, limits, scratch, Some(decoded), true)
     }
 
     fn keep_within_impl(
@@ -219,6 +222,9 @@ impl Dmp {
         limits: &PathLimits<'_>,
         scratch: &mut LimitScratch,
         decoded: Option<&crate::DecodeScratch>,
+        // `false`: the scan without the grid kernel (each pinned node's grid evaluated afresh;
+        // the reference of the tests).
+        use_kernel: bool,
     ) -> Result<LimitCorrection, Error> {
         self.check_primitive(prim)?;
         let nj = prim.n_joints();
@@ -310,10 +316,11 @@ impl Dmp {
             grid,
             grid0,
             row_nodes,
+            base,
         } = scratch;
         // The kernel is built once per codec (a response computed per call would rebuild it).
         let kernel = match (&resp, metric) {
-            (std::borrow::Cow::Borrowed(r), Some(g)) => {
+            (std::borrow::Cow::Borrowed(r), Some(g)) if use_kernel => {
                 Some(r.grid_kernel.get_or_init(|| GridKernel::build(r, g)))
             }
             _ => None,
@@ -352,7 +359,16 @@ impl Dmp {
             };
             // Worst violation not yet active: (node, derivative, normalised excess, bound,
             // excess in physical units).
-            let worst = |w: &[f64], grid: &[f64], skip: &[(usize, usize)]| {
+            // With the kernel, the weights are updated only once the nodes are chosen: while
+            // pinning, a bound's value is its value at `w0` (`base`) plus the change
+            // `kj T^-d r^(d)(s_k) dw = kj T^-d (G^-1 r^(d)(s_k)) . u` of the metric-space change
+            // `u = G^T dw` (`GridKernel::row`).
+            let pinned_value = |u: &[f64], base: f64, k: usize, d: usize| {
+                let kern = kernel.expect("pinned values need the kernel");
+                base + kj * scale(d) * dot(u, kern.row(k, d))
+            };
+            // `w`: the weights, or `(u, base values)` while pinning with the kernel.
+            let worst = |w: Weighting<'_>, grid: &[f64], skip: &[(usize, usize)]| {
                 let mut best: Option<(usize, usize, f64, f64, f64)> = None;
                 let mut consider = |k: usize, d: usize, ex: f64, norm: f64, target: f64| {
                     let taken = |&(ka, da): &(usize, usize)| da == d && ka.abs_diff(k) < sep;
@@ -382,9 +398,12 @@ impl Dmp {
                         }
                     }
                 });
-                for b in bounds() {
+                for (i, b) in bounds().enumerate() {
                     let (k, d) = (node_of(b.s), b.derivative);
-                    let v = value(w, k, d);
+                    let v = match w {
+                        Weighting::Weights(w) => value(w, k, d),
+                        Weighting::Metric(u, base) => pinned_value(u, base[i], k, d),
+                    };
                     if v > b.upper {
                         consider(k, d, v - b.upper, b.upper.abs().max(1e-9), b.upper);
                     } else if v < b.lower {
@@ -421,7 +440,7 @@ impl Dmp {
             if !(needed && decoded.is_some_and(|dec| dec.joint_grid(self, prim, j, grid))) {
                 grid_values(&resp, prim.weights.joint(j), e0, kj, needed, grid);
             }
-            if worst(prim.weights.joint(j), grid, &[]).is_none() {
+            if worst(Weighting::Weights(prim.weights.joint(j)), grid, &[]).is_none() {
                 continue;
             }
             let (p0, v0, e0_nodes) = excess(prim.weights.joint(j), grid);
@@ -441,11 +460,20 @@ impl Dmp {
             row_nodes.clear();
             grid0.clear();
             grid0.extend_from_slice(grid);
+            base.clear();
+            if kernel.is_some() {
+                base.extend(bounds().map(|b| value(w0, node_of(b.s), b.derivative)));
+            }
             for e in 0..3 {
                 r.clear();
-                r.extend_from_slice(&resp.end_row(e)[..m]);
-                if let Some(g) = metric {
-                    forward_subst(g, m, r);
+                match kernel {
+                    Some(kern) => r.extend_from_slice(kern.row(n, e)),
+                    None => {
+                        r.extend_from_slice(&resp.end_row(e)[..m]);
+                        if let Some(g) = metric {
+                            forward_subst(g, m, r);
+                        }
+                    }
                 }
                 if !push_row(rows, chol, tmp, m, r) {
                     break;
@@ -453,15 +481,28 @@ impl Dmp {
                 rhs.push(0.0);
                 row_nodes.push((n, e, 1.0));
             }
+            // With the kernel, `dw` holds `u` (the change in metric space, `G^T dw`) until the
+            // back-substitution after the last node.
+            dw.clear();
+            dw.resize(m, 0.0);
             while active.len() < limits.max_nodes && rhs.len() == 3 + active.len() {
-                let Some((k, d, _, target, _)) = worst(prim.weights.joint(j), grid, active) else {
+                let w = match kernel {
+                    Some(_) => Weighting::Metric(dw, base),
+                    None => Weighting::Weights(prim.weights.joint(j)),
+                };
+                let Some((k, d, _, target, _)) = worst(w, grid, active) else {
                     break;
                 };
                 let c = kj * scale(d);
                 r.clear();
-                r.extend(resp.row(k, d)[..m].iter().map(|x| c * x));
-                if let Some(g) = metric {
-                    forward_subst(g, m, r);
+                match kernel {
+                    Some(kern) => r.extend(kern.row(k, d).iter().map(|x| c * x)),
+                    None => {
+                        r.extend(resp.row(k, d)[..m].iter().map(|x| c * x));
+                        if let Some(g) = metric {
+                            forward_subst(g, m, r);
+                        }
+                    }
                 }
                 if !push_row(rows, chol, tmp, m, r) {
                     break;
@@ -479,21 +520,32 @@ impl Dmp {
                         *d += x * zr;
                     }
                 }
-                if let Some(g) = metric {
-                    back_subst_t(g, m, dw);
+                match kernel {
+                    // The grid moves by kj sum_r z_r K_r (the rows' grid responses).
+                    Some(kern) => kern.combine(grid0, row_nodes, z, kj, grid),
+                    None => {
+                        if let Some(g) = metric {
+                            back_subst_t(g, m, dw);
+                        }
+                        let wj = prim.weights.joint_mut(j);
+                        for a in 0..m {
+                            wj[a] = w0[a] + dw[a];
+                        }
+                        grid_values(&resp, prim.weights.joint(j), e0, kj, true, grid);
+                    }
                 }
+            }
+            if let Some(g) = metric
+                && kernel.is_some()
+                && !active.is_empty()
+            {
+                // The weights from the last solve, and the residuals from the exact grid (the
+                // kernel is single precision).
+                back_subst_t(g, m, dw);
                 let wj = prim.weights.joint_mut(j);
                 for a in 0..m {
                     wj[a] = w0[a] + dw[a];
                 }
-                match kernel {
-                    // The grid moves by kj sum_r z_r K_r (the rows' grid responses).
-                    Some(kern) => kern.combine(grid0, row_nodes, z, kj, grid),
-                    None => grid_values(&resp, prim.weights.joint(j), e0, kj, true, grid),
-                }
-            }
-            if kernel.is_some() && !active.is_empty() {
-                // The residuals from the exact grid (the kernel is single precision).
                 grid_values(&resp, prim.weights.joint(j), e0, kj, true, grid);
             }
             let w = prim.weights.joint(j);
@@ -507,6 +559,14 @@ impl Dmp {
         }
         Ok(out)
     }
+}
+
+/// What the scan evaluates the node bounds with: the weights, or while pinning with the
+/// kernel the metric-space change `u` and each bound's value before the correction.
+#[derive(Clone, Copy)]
+enum Weighting<'a> {
+    Weights(&'a [f64]),
+    Metric(&'a [f64], &'a [f64]),
 }
 
 /// Nodes per block of [`NodeScreen::clean`].
@@ -786,6 +846,10 @@ pub(crate) struct GridKernel {
     /// Column `3 k + d` holds `K_(k, d)`, `2 (n + 1)` entries in the grid's order.
     cols: Vec<f32>,
     len: usize,
+    /// Row `3 k + d` holds `G^-1 r^(d)(s_k)` (`m` entries): the correction's rows in metric
+    /// space, so that a pinned node needs no triangular solve.
+    rows: Vec<f64>,
+    m: usize,
 }
 
 impl GridKernel {
@@ -794,17 +858,25 @@ impl GridKernel {
         let (m, n) = (resp.m, resp.n);
         let len = 2 * (n + 1);
         let mut cols = Vec::with_capacity(3 * (n + 1) * len);
+        let mut rows = Vec::with_capacity(3 * (n + 1) * m);
         let (mut u, mut col) = (vec![0.0; m], Vec::with_capacity(len));
         for k in 0..=n {
             for d in 0..3 {
                 u.copy_from_slice(&resp.row(k, d)[..m]);
                 forward_subst(g, m, &mut u);
+                rows.extend_from_slice(&u);
                 back_subst_t(g, m, &mut u);
                 grid_values(resp, &u, 0.0, 1.0, true, &mut col);
                 cols.extend(col.iter().map(|&v| v as f32));
             }
         }
-        GridKernel { cols, len }
+        GridKernel { cols, len, rows, m }
+    }
+
+    /// `G^-1 r^(d)(s_k)` (`d < 3`).
+    #[inline]
+    fn row(&self, k: usize, d: usize) -> &[f64] {
+        &self.rows[(3 * k + d) * self.m..(3 * k + d + 1) * self.m]
     }
 
     /// `grid = grid0 + kj sum_r z_r alpha_r K_(k_r, d_r)` for the rows `(k_r, d_r, alpha_r)`.
@@ -1055,6 +1127,87 @@ mod tests {
 
     /// The decode's integrated grid of a joint is the scan grid from the basis responses (the
     /// same path, to rounding), and it is only offered for the joint it was integrated for.
+    #[test]
+    fn pinning_in_metric_space_matches_the_exact_scan() {
+        // Acceleration bounds only (positions and speeds far inside their limits), so that
+        // both scans see the same violations: the kernel path (values from `u`, one
+        // back-substitution at the end) against the path that updates the weights and the
+        // grid after every node.
+        let dmp = Dmp::new(crate::Settings::default()).unwrap();
+        dmp.prepare_corrections();
+        let m = dmp.n_basis();
+        let nj = 2;
+        let mut weights = crate::Weights::zeros(nj, m);
+        for (i, w) in weights.data.iter_mut().enumerate() {
+            *w = ((i as f64) * 0.43).sin() * 3e3;
+        }
+        let prim = Primitive {
+            duration: 0.6,
+            y_init: vec![0.2, -0.5],
+            goal: vec![-0.6, 0.4],
+            weights,
+        };
+        let resp = dmp.response_for(prim.duration).unwrap();
+        // The acceleration of each joint at 60 instants, and bounds 5 % inside it where it is
+        // large: many bounds, several per grid node.
+        let mut bounds = Vec::new();
+        for j in 0..nj {
+            let (y0, g) = (prim.y_init[j], prim.goal[j]);
+            let kj = dmp.kappa(y0, g, prim.duration);
+            let n = resp.n;
+            for i in 0..60 {
+                let s = i as f64 / 59.0;
+                let k = ((s * n as f64).round() as usize).min(n);
+                let row = resp.row(k, 2);
+                let acc = ((y0 - g) * row[m] + kj * dot(prim.weights.joint(j), &row[..m]))
+                    / (prim.duration * prim.duration);
+                if acc.abs() > 5.0 {
+                    let b = 0.95 * acc;
+                    let (lower, upper) = if acc > 0.0 {
+                        (f64::NEG_INFINITY, b)
+                    } else {
+                        (b, f64::INFINITY)
+                    };
+                    bounds.push(NodeBound {
+                        joint: j,
+                        s,
+                        derivative: 2,
+                        lower,
+                        upper,
+                    });
+                }
+            }
+        }
+        assert!(bounds.len() > 30, "{} bounds", bounds.len());
+        let limits = PathLimits {
+            lower: &[-10.0, -10.0],
+            upper: &[10.0, 10.0],
+            guard: 1e-3,
+            max_velocity: None,
+            velocity_guard: 2e-3,
+            max_nodes: 24,
+            metric: CorrectionMetric::Acceleration,
+            node_bounds: &bounds,
+        };
+        let mut scratch = LimitScratch::default();
+        let (mut fast, mut exact) = (prim.clone(), prim.clone());
+        let rf = dmp
+            .keep_within_impl(&mut fast, &limits, &mut scratch, None, true)
+            .unwrap();
+        let re = dmp
+            .keep_within_impl(&mut exact, &limits, &mut scratch, None, false)
+            .unwrap();
+        assert!(rf.max_weight_change > 1.0, "{rf:?}");
+        assert!(rf.node_residual < rf.max_node_excess, "{rf:?}");
+        for (a, b) in fast.weights.data.iter().zip(&exact.weights.data) {
+            assert!(
+                (a - b).abs() <= 1e-9 * re.max_weight_change,
+                "{a} vs {b} ({re:?})"
+            );
+        }
+        assert!((rf.node_residual - re.node_residual).abs() <= 1e-9 * re.max_node_excess);
+    }
+
     #[test]
     fn the_decoded_joint_grid_is_the_response_grid() {
         let dmp = Dmp::new(crate::Settings::default()).unwrap();
