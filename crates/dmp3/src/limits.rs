@@ -82,6 +82,12 @@ pub struct LimitScratch {
 }
 
 impl LimitScratch {
+    /// Room for `n` node bounds on one joint (a torque correction has up to one per output
+    /// sample), so that a correction with that many allocates nothing.
+    pub fn reserve_node_bounds(&mut self, n: usize) {
+        self.base.reserve(n.saturating_sub(self.base.len()));
+    }
+
     /// Buffers sized for `settings` (its basis functions and RK4 grid) and up to `max_nodes`
     /// active nodes, so that not even the first call grows them.
     pub fn with_capacity(settings: &crate::Settings, max_nodes: usize) -> Self {

@@ -229,6 +229,8 @@ impl Planner {
             .set_friction(Friction::Off)
             .expect("Off is a valid friction model");
         let reserve = |n: usize| Vec::with_capacity(n);
+        let mut limits = LimitScratch::with_capacity(&self.model.dmp, CORRECTION_NODES);
+        limits.reserve_node_bounds(cap);
         PlanScratch {
             gp: self.model.gp.scratch(),
             x: vec![0.0; din],
@@ -239,7 +241,7 @@ impl Planner {
             rigid,
             split: TorqueSplit::new(d, cap),
             dec_scratch: tomp_dmp3::DecodeScratch::new(d),
-            limits: LimitScratch::with_capacity(&self.model.dmp, CORRECTION_NODES),
+            limits,
             bounds: Vec::with_capacity(cap * d),
             backup: Vec::with_capacity(d * self.model.dmp.n_basis),
             still: vec![false; d],
