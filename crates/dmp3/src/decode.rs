@@ -129,6 +129,9 @@ pub struct DecodeScratch {
     grid_len: usize,
     /// Workspace of the grid integration.
     grid_buffers: crate::grid::GridBuffers,
+    /// The current warp's segment bases and total ([`TimeWarp::prepare`]).
+    warp_base: Vec<f64>,
+    warp_total: f64,
     /// What `grid` was integrated for.
     key: GridKey,
     /// Whether the current decode started from a grid integrated before.
@@ -186,6 +189,13 @@ impl GridKey {
 }
 
 impl DecodeScratch {
+    /// Room for a time warp of `n` segments, so that a warped decode with up to that many
+    /// allocates nothing.
+    pub fn reserve_warp_segments(&mut self, n: usize) {
+        self.warp_base
+            .reserve(n.saturating_sub(self.warp_base.len()));
+    }
+
     /// Joint `j`'s position and velocity at the RK4 grid nodes, `[e_k, e'_k]` for k = 0..=N
     /// (normalised time, before adding the goal; the layout of the limit correction's scan grid),
     /// when this scratch holds the integrated grid of that joint of `prim` with codec `dmp`
@@ -242,6 +252,8 @@ impl DecodeScratch {
             grid: Vec::new(),
             grid_len: 0,
             grid_buffers: Default::default(),
+            warp_base: Vec::new(),
+            warp_total: 1.0,
             key: GridKey::default(),
             reused: false,
             dirty: Vec::new(),
@@ -443,7 +455,12 @@ impl DecodeScratch {
                 index: 0,
             });
         }
-        let s = warp.phase_at((t / self.theta).max(0.0), self.last_s);
+        let s = warp.phase_at_with(
+            (t / self.theta).max(0.0),
+            self.last_s,
+            self.warp_total,
+            &self.warp_base,
+        );
         let rates = warp.rates(s, self.theta);
         self.write_sample(dmp, prim, s, t, rates, out)
     }
@@ -801,6 +818,9 @@ impl Dmp {
         // trajectory empty).
         for v in [&mut out.q, &mut out.qd, &mut out.qdd, &mut out.jerk] {
             v.resize(k * nj, 0.0);
+        }
+        if let Some(w) = warp {
+            scratch.warp_total = w.prepare(&mut scratch.warp_base);
         }
         for i in 0..k {
             let r = i * nj..(i + 1) * nj;

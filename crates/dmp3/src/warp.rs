@@ -157,6 +157,24 @@ impl TimeWarp {
         u
     }
 
+    /// Each segment's \(\int_{-\infty}^0 P\) into `base` (what [`TimeWarp::elapsed`]
+    /// subtracts), and the total \(u(1)\): the parts of [`TimeWarp::phase_at_with`] that do not
+    /// depend on the sample.
+    pub(crate) fn prepare(&self, base: &mut Vec<f64>) -> f64 {
+        base.clear();
+        base.extend(self.segments.iter().map(|g| g.integral(0.0)));
+        self.elapsed_with(1.0, base)
+    }
+
+    /// [`TimeWarp::elapsed`] with the bases of [`TimeWarp::prepare`] (the same arithmetic).
+    fn elapsed_with(&self, s: f64, base: &[f64]) -> f64 {
+        let mut u = s;
+        for (g, b) in self.segments.iter().zip(base) {
+            u += g.height * (g.integral(s) - b);
+        }
+        u
+    }
+
     /// \(u(1)\): the warped duration over the unwarped one.
     pub fn total(&self) -> f64 {
         self.elapsed(1.0)
@@ -165,10 +183,20 @@ impl TimeWarp {
     /// The normalised time \(s \in [0, 1]\) at elapsed time `u` (units of \(\theta\)), starting
     /// the Newton iteration from `guess` (the previous sample's \(s\), say).
     pub fn phase_at(&self, u: f64, guess: f64) -> f64 {
+        self.phase_at_by(u, guess, self.total(), |s| self.elapsed(s))
+    }
+
+    /// [`TimeWarp::phase_at`] with what [`TimeWarp::prepare`] gave (`total`, `base`): the same
+    /// iterates, without recomputing the sample-independent parts.
+    pub(crate) fn phase_at_with(&self, u: f64, guess: f64, total: f64, base: &[f64]) -> f64 {
+        self.phase_at_by(u, guess, total, |s| self.elapsed_with(s, base))
+    }
+
+    #[inline(always)]
+    fn phase_at_by(&self, u: f64, guess: f64, total: f64, elapsed: impl Fn(f64) -> f64) -> f64 {
         if u <= 0.0 {
             return 0.0;
         }
-        let total = self.total();
         if u >= total {
             return 1.0;
         }
@@ -176,7 +204,7 @@ impl TimeWarp {
         let (mut lo, mut hi) = (0.0f64, 1.0f64);
         let mut s = guess.clamp(0.0, 1.0);
         for _ in 0..60 {
-            let f = self.elapsed(s) - u;
+            let f = elapsed(s) - u;
             if f.abs() <= 1e-14 {
                 break;
             }

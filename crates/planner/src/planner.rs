@@ -231,6 +231,8 @@ impl Planner {
         let reserve = |n: usize| Vec::with_capacity(n);
         let mut limits = LimitScratch::with_capacity(&self.model.dmp, CORRECTION_NODES);
         limits.reserve_node_bounds(cap);
+        let mut dec_scratch = tomp_dmp3::DecodeScratch::new(d);
+        dec_scratch.reserve_warp_segments(WARP_CAPACITY);
         PlanScratch {
             gp: self.model.gp.scratch(),
             x: vec![0.0; din],
@@ -240,7 +242,7 @@ impl Planner {
             full: self.robot.clone(),
             rigid,
             split: TorqueSplit::new(d, cap),
-            dec_scratch: tomp_dmp3::DecodeScratch::new(d),
+            dec_scratch,
             limits,
             bounds: Vec::with_capacity(cap * d),
             backup: Vec::with_capacity(d * self.model.dmp.n_basis),
