@@ -101,6 +101,8 @@ fn main() -> Result<(), Box<dyn std::error::Error>> {
     let mut works: Vec<(f64, tomp_planner::PlanWork)> = Vec::new();
     // Durations of the first repetition (NaN: an error), written to `TOMP_LATENCY_DURATIONS`.
     let mut durations = Vec::new();
+    // Why queries went to the fallback, or failed (the start of the reason), with their count.
+    let mut reasons: std::collections::BTreeMap<String, usize> = Default::default();
     for rep in 0..reps {
         for (qi, input) in inputs.iter().enumerate() {
             let (c0, w0) = (thread_cpu_time(), Instant::now());
@@ -121,6 +123,22 @@ fn main() -> Result<(), Box<dyn std::error::Error>> {
                 continue;
             }
             durations.push(if r.is_ok() { out.duration } else { f64::NAN });
+            let reason = match &r {
+                Err(e) => Some(e.to_string()),
+                Ok(()) => out.fallback_reason.clone(),
+            };
+            if let Some(why) = reason {
+                let key: String = why
+                    .chars()
+                    .take(
+                        std::env::var("TOMP_LATENCY_REASON_CHARS")
+                            .ok()
+                            .and_then(|v| v.parse().ok())
+                            .unwrap_or(48),
+                    )
+                    .collect();
+                *reasons.entry(key).or_default() += 1;
+            }
             match r {
                 Err(_) => errors += 1,
                 Ok(()) => {
@@ -195,6 +213,7 @@ fn main() -> Result<(), Box<dyn std::error::Error>> {
         "locally_slowed": warped,
         "optimal_fallback": optimal,
         "errors": errors,
+        "fallback_or_error_reasons": reasons,
         "slowest": slowest,
     });
     println!("{}", serde_json::to_string_pretty(&report)?);

@@ -357,6 +357,39 @@ impl Planner {
         Ok(())
     }
 
+    /// The path (and with `speed`, the speed) correction of the primitive in `out` whose
+    /// decode is in `s.dec`: the smallest weight change that keeps it within the joint limits
+    /// (and speed limits), re-decoded and position-checked. Returns the largest excursion
+    /// beyond a limit it found.
+    fn path_correction(
+        &self,
+        s: &mut PlanScratch,
+        out: &mut PlanOutput,
+        speed: bool,
+    ) -> Result<f64, PlanError> {
+        s.work.corrections += 1;
+        let r = self.dmp.keep_within_decoded(
+            &mut out.primitive,
+            &PathLimits {
+                lower: &self.robot.lower,
+                upper: &self.robot.upper,
+                guard: LIMIT_GUARD,
+                max_velocity: speed.then_some(&self.qd_max[..]),
+                velocity_guard: SPEED_GUARD,
+                max_nodes: CORRECTION_NODES,
+                metric: CorrectionMetric::Acceleration,
+                node_bounds: &[],
+            },
+            &mut s.limits,
+            &s.dec_scratch,
+        )?;
+        self.decode(&out.primitive, 1.0, s)?;
+        if let Some(e) = self.position_violation(s) {
+            return Err(e);
+        }
+        Ok(r.max_excursion)
+    }
+
     /// The smallest uniform factor in `[s_min, s_max]` that brings the decode in `s.dec` (at
     /// factor 1, warped by `s.warp`) within `goal` torque and the speed limits, decoded and
     /// checked with full RNEA: `Ok(Ok((factor, check)))`, `Ok(Err(Infeasible))` when none does.
@@ -603,55 +636,40 @@ impl Planner {
 
         // Decode at tau = 1; a path slightly over a joint limit, or a speed slightly over a
         // velocity limit, is pulled back by the smallest weight change (end state kept); a larger
-        // excursion is refused, a larger speed overshoot left to the time scaling.
+        // excursion is refused, a larger speed overshoot left to the time scaling. A path over a
+        // limit is corrected first (its speed with it); a speed overshoot alone of at most
+        // `SPEED_MERGE` waits for the torque correction, which keeps the speed limits too (one
+        // correction, decode and check fewer), and is corrected alone when there is none or it
+        // is undone; a larger one is corrected before the torque check.
         self.decode(&out.primitive, 1.0, s)?;
         out.limit_correction = 0.0;
         out.speed_correction = 0.0;
         let outside = self.position_violation(s);
         let vpeak0 = self.velocity_peak(s);
         let fix_speed = vpeak0 > 1.0 && vpeak0 <= 1.0 + st.max_speed_correction;
-        if outside.is_some() || fix_speed {
-            let mut excursion = 0.0;
-            if let Some(e) = outside {
-                excursion = match &e {
-                    PlanError::JointLimit {
-                        value,
-                        lower,
-                        upper,
-                        ..
-                    } => (lower - value).max(value - upper),
-                    _ => f64::INFINITY,
-                };
-                if excursion > st.max_limit_correction {
-                    return Err(e);
-                }
-            }
-            s.work.corrections += 1;
-            let r = self.dmp.keep_within_decoded(
-                &mut out.primitive,
-                &PathLimits {
-                    lower: &self.robot.lower,
-                    upper: &self.robot.upper,
-                    guard: LIMIT_GUARD,
-                    max_velocity: fix_speed.then_some(&self.qd_max[..]),
-                    velocity_guard: SPEED_GUARD,
-                    max_nodes: CORRECTION_NODES,
-                    metric: CorrectionMetric::Acceleration,
-                    node_bounds: &[],
-                },
-                &mut s.limits,
-                &s.dec_scratch,
-            )?;
-            if excursion > 0.0 {
-                out.limit_correction = r.max_excursion.max(excursion);
-            }
-            if fix_speed {
-                out.speed_correction = vpeak0 - 1.0;
-            }
-            self.decode(&out.primitive, 1.0, s)?;
-            if let Some(e) = self.position_violation(s) {
+        if fix_speed {
+            out.speed_correction = vpeak0 - 1.0;
+        }
+        let mut speed_pending = fix_speed;
+        if let Some(e) = outside {
+            let excursion = match &e {
+                PlanError::JointLimit {
+                    value,
+                    lower,
+                    upper,
+                    ..
+                } => (lower - value).max(value - upper),
+                _ => f64::INFINITY,
+            };
+            if excursion > st.max_limit_correction {
                 return Err(e);
             }
+            let moved = self.path_correction(s, out, fix_speed)?;
+            out.limit_correction = moved.max(excursion);
+            speed_pending = false;
+        } else if fix_speed && vpeak0 - 1.0 > SPEED_MERGE {
+            self.path_correction(s, out, true)?;
+            speed_pending = false;
         }
         let allowed = 1.0 + st.torque_margin;
         let (mut peak, mut joint, mut vpeak) = self.full_check(s, &mut out.trajectory.tau);
@@ -660,8 +678,15 @@ impl Planner {
             TimeScaling::Prolong => (allowed, 1.0),
             TimeScaling::ToLimit => (st.target_utilization, st.min_time_scaling),
         };
+        let correctable =
+            |peak: f64| peak > goal && peak <= goal * (1.0 + st.max_torque_correction);
+        if speed_pending && !correctable(peak) {
+            self.path_correction(s, out, true)?;
+            speed_pending = false;
+            (peak, joint, vpeak) = self.full_check(s, &mut out.trajectory.tau);
+        }
         out.torque_correction = 0.0;
-        if peak > goal && peak <= goal * (1.0 + st.max_torque_correction) {
+        if correctable(peak) {
             out.torque_correction = peak;
             for _ in 0..TORQUE_PASSES {
                 self.torque_bounds(s, &out.trajectory.tau, goal - TORQUE_GUARD);
@@ -690,17 +715,28 @@ impl Planner {
                 self.decode(&out.primitive, 1.0, s)?;
                 let (p, jt, vp) = self.full_check(s, &mut out.trajectory.tau);
                 if p >= peak || self.position_violation(s).is_some() {
-                    // No better (the linearisation failed): back to the weights before.
+                    // No better (the linearisation failed): back to the weights before, and
+                    // the speed overshoot that was to go with it corrected alone.
                     out.primitive.weights.data.copy_from_slice(&s.backup);
                     self.decode(&out.primitive, 1.0, s)?;
+                    if speed_pending {
+                        self.path_correction(s, out, true)?;
+                        speed_pending = false;
+                    }
                     (peak, joint, vpeak) = self.full_check(s, &mut out.trajectory.tau);
                     break;
                 }
+                speed_pending = false;
                 (peak, joint, vpeak) = (p, jt, vp);
                 if peak <= goal {
                     break;
                 }
             }
+        }
+        if speed_pending {
+            // No torque correction ran (no bounds): the speed alone.
+            self.path_correction(s, out, true)?;
+            (peak, joint, vpeak) = self.full_check(s, &mut out.trajectory.tau);
         }
         let off_target = st.time_scaling == TimeScaling::ToLimit
             && (peak > goal || peak < goal * (1.0 - 2.0 * st.scaling_tolerance));

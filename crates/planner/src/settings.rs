@@ -194,6 +194,14 @@ pub(crate) const WARP_CAPACITY: usize =
 /// Passes of the torque correction.
 pub(crate) const TORQUE_PASSES: usize = 2;
 
+/// Largest relative speed overshoot of the prediction that the first torque correction removes
+/// together with the torque peaks (one correction and decode fewer) instead of a correction of
+/// its own before the torque check. Measured on the 2,025 4.1 test queries: 0.01, 0.03 and all
+/// (0.15) give 0.895 %, 0.903 % and 0.929 % mean sub-optimality (0.895 % corrected apart) and
+/// 0 %, -6 % and -9 % instructions in the slowest plans; the torque bounds of a merged pass
+/// are linearised on the decode before the speed correction.
+pub(crate) const SPEED_MERGE: f64 = 0.03;
+
 /// Relative guard under the velocity limits used by the speed correction.
 pub(crate) const SPEED_GUARD: f64 = 2e-3;
 

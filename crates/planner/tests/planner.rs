@@ -588,3 +588,69 @@ fn the_work_record_covers_a_whole_check_and_the_control_rate_check_passes() {
     );
     println!("{raised} of {planned} plans raised their scaling in the check between samples");
 }
+
+/// A speed overshoot of at most 3 % is removed by the first torque correction together with the
+/// torque peaks (one correction for both, when one pass suffices), a larger one by a correction
+/// of its own; either way the plan is within the speed and torque limits. The stand-in's speed
+/// limits are lowered to just under its typical peak speeds, so that most plans overshoot.
+#[test]
+fn a_small_speed_overshoot_is_corrected_with_the_torque_peaks() {
+    let model = standin();
+    let qs = queries(150, 77);
+    let nominal = Planner::from_trained(model.clone()).unwrap();
+    let mut peaks: Vec<f64> = qs
+        .iter()
+        .filter_map(|q| nominal.plan(q).ok())
+        .map(|o| o.peak_velocity_utilization)
+        .collect();
+    peaks.sort_by(f64::total_cmp);
+    let c = 0.99 * peaks[peaks.len() / 2];
+    let mut slow = model.clone();
+    let mut urdf = String::new();
+    let mut rest = slow.robot.urdf.as_str();
+    while let Some(i) = rest.find("velocity=\"") {
+        let (head, tail) = rest.split_at(i + 10);
+        let end = tail.find('"').unwrap();
+        let v: f64 = tail[..end].parse().unwrap();
+        urdf += head;
+        urdf += &format!("{}", v * c);
+        rest = &tail[end..];
+    }
+    urdf += rest;
+    slow.robot.urdf = urdf;
+    let limits = tomp_dynamics::Model::from_urdf_str(&slow.robot.urdf)
+        .unwrap()
+        .velocity_limit;
+    let (mut small, mut one_correction, mut large) = (0, 0, 0);
+    for margin in [PlanSettings::default().torque_margin, 0.0] {
+        let p = Planner::from_trained(slow.clone())
+            .unwrap()
+            .with_settings(PlanSettings {
+                torque_margin: margin,
+                ..PlanSettings::default()
+            })
+            .unwrap();
+        for q in &qs {
+            let Ok(out) = p.plan(q) else { continue };
+            check_trajectory(q, &out, 1.0 + margin);
+            let tr = &out.trajectory;
+            for (i, v) in tr.qd.iter().enumerate() {
+                assert!(v.abs() <= limits[i % 6] * (1.0 + 1e-12), "sample {}", i / 6);
+            }
+            if out.speed_correction <= 0.0 || out.limit_correction > 0.0 {
+                continue;
+            }
+            if out.speed_correction <= 0.03 && out.torque_correction > 0.0 {
+                small += 1;
+                one_correction += usize::from(out.work.corrections == 1);
+            } else {
+                large += 1;
+            }
+        }
+    }
+    println!("{small} small overshoots ({one_correction} with one correction), {large} others");
+    assert!(
+        small >= 1 && one_correction >= 1 && large >= 1,
+        "{small} / {one_correction} / {large}"
+    );
+}
