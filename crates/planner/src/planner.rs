@@ -779,15 +779,25 @@ impl Planner {
         let s_max = st.max_time_scaling / s.warp.total();
 
         // The check between the samples at the check rate; a peak there raises the scaling.
+        // Slowing down lowers the inertial torque as 1/f^2 (not the gravity part, and a sample
+        // may move closer to a peak): the step is the square root of the excess (the whole
+        // excess being inertial), at least 0.2 %, and both checks must pass at the new factor.
         let mut fine = self.between_samples_check(s);
-        for _ in 0..10 {
-            if fine.peak <= allowed && fine.vpeak <= 1.0 {
+        for _ in 0..BETWEEN_RAISES {
+            let over = peak.max(fine.peak) / allowed;
+            let fast = vpeak.max(fine.vpeak);
+            if over <= 1.0 && fast <= 1.0 {
                 break;
             }
             if scale >= s_max {
                 break;
             }
-            scale = (scale * (1.0 + 2.0 * st.scaling_tolerance).max(1.002)).min(s_max);
+            let step = over
+                .sqrt()
+                .max(fast)
+                .max(1.0 + 2.0 * st.scaling_tolerance)
+                .max(1.002);
+            scale = (scale * step).min(s_max);
             self.decode(&out.primitive, scale, s)?;
             // A state still over near the last peak: no need to look further at this factor.
             if let Some(b) = self.between_samples_probe(s, fine.interval, allowed) {

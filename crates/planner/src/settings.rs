@@ -194,6 +194,9 @@ pub(crate) const WARP_CAPACITY: usize =
 /// Passes of the torque correction.
 pub(crate) const TORQUE_PASSES: usize = 2;
 
+/// Raises of the time scaling by the check between the samples before the plan is refused.
+pub(crate) const BETWEEN_RAISES: usize = 20;
+
 /// Largest relative speed overshoot of the prediction that the first torque correction removes
 /// together with the torque peaks (one correction and decode fewer) instead of a correction of
 /// its own before the torque check. Measured on the 2,025 4.1 test queries: 0.01, 0.03 and all
