@@ -101,6 +101,8 @@ fn main() -> Result<(), Box<dyn std::error::Error>> {
     let mut works: Vec<(f64, tomp_planner::PlanWork)> = Vec::new();
     // Durations of the first repetition (NaN: an error), written to `TOMP_LATENCY_DURATIONS`.
     let mut durations = Vec::new();
+    // Thread CPU of the first repetition, written to `TOMP_LATENCY_TIMES`.
+    let mut first_cpu = Vec::new();
     // Why queries went to the fallback, or failed (the start of the reason), with their count.
     let mut reasons: std::collections::BTreeMap<String, usize> = Default::default();
     for rep in 0..reps {
@@ -123,6 +125,7 @@ fn main() -> Result<(), Box<dyn std::error::Error>> {
                 continue;
             }
             durations.push(if r.is_ok() { out.duration } else { f64::NAN });
+            first_cpu.push(c);
             let reason = match &r {
                 Err(e) => Some(e.to_string()),
                 Ok(()) => out.fallback_reason.clone(),
@@ -154,6 +157,9 @@ fn main() -> Result<(), Box<dyn std::error::Error>> {
     }
     if let Ok(path) = std::env::var("TOMP_LATENCY_DURATIONS") {
         std::fs::write(&path, serde_json::to_string(&durations)?)?;
+    }
+    if let Ok(path) = std::env::var("TOMP_LATENCY_TIMES") {
+        std::fs::write(&path, serde_json::to_string(&first_cpu)?)?;
     }
     for v in [&mut cpu, &mut wall, &mut learned_cpu, &mut fallback_cpu] {
         v.sort_by(f64::total_cmp);

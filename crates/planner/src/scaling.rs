@@ -16,6 +16,12 @@
 
 use tomp_dynamics::{Data, Friction, Model};
 
+/// The factors aim this far (relative) under the speed limits: a factor that puts the fastest
+/// sample exactly on its limit leaves it a rounding error over, or a re-decoded sample nearer
+/// the peak over (measured on the UR5e cell's slowest plans: a decode and a full check more in
+/// most of them).
+const VELOCITY_GUARD: f64 = 1e-4;
+
 /// Per-sample split of the torque into its time-scaling classes; sized once, reused.
 #[derive(Clone, Debug)]
 pub struct TorqueSplit {
@@ -236,7 +242,7 @@ impl TorqueSplit {
         s_max: f64,
         tol: f64,
     ) -> Option<f64> {
-        let s_vel = self.peak_velocity_in(range.clone(), vmax);
+        let s_vel = self.peak_velocity_in(range.clone(), vmax) * (1.0 + VELOCITY_GUARD);
         let ok = |this: &mut Self, s: f64| {
             s >= s_vel && this.peak_utilization_in(range.clone(), model, limits, s) <= allowed
         };
