@@ -79,6 +79,9 @@ pub struct LimitScratch {
     row_nodes: Vec<(usize, usize, f64)>,
     /// Each node bound's value at the weights before the correction (kernel path).
     base: Vec<f64>,
+    /// `taken[d (n + 1) + k]`: derivative `d` at node `k` is within the separation of an
+    /// active node of the same derivative (not a candidate).
+    taken: Vec<bool>,
 }
 
 impl LimitScratch {
@@ -107,6 +110,7 @@ impl LimitScratch {
             grid0: Vec::with_capacity(2 * (settings.rk4_steps + 1)),
             row_nodes: Vec::with_capacity(r),
             base: Vec::new(),
+            taken: Vec::with_capacity(3 * (settings.rk4_steps + 1)),
         }
     }
 }
@@ -323,6 +327,7 @@ impl Dmp {
             grid0,
             row_nodes,
             base,
+            taken,
         } = scratch;
         // The kernel is built once per codec (a response computed per call would rebuild it).
         let kernel = match (&resp, metric) {
@@ -374,11 +379,12 @@ impl Dmp {
                 base + kj * scale(d) * dot(u, kern.row(k, d))
             };
             // `w`: the weights, or `(u, base values)` while pinning with the kernel.
-            let worst = |w: Weighting<'_>, grid: &[f64], skip: &[(usize, usize)]| {
+            // `skip`: the `taken` flags of the active nodes (empty: none active).
+            let worst = |w: Weighting<'_>, grid: &[f64], skip: &[bool]| {
                 let mut best: Option<(usize, usize, f64, f64, f64)> = None;
                 let mut consider = |k: usize, d: usize, ex: f64, norm: f64, target: f64| {
-                    let taken = |&(ka, da): &(usize, usize)| da == d && ka.abs_diff(k) < sep;
-                    if ex > 0.0 && best.is_none_or(|b| ex / norm > b.2) && !skip.iter().any(taken) {
+                    let taken = skip.get(d * (n + 1) + k).copied().unwrap_or(false);
+                    if ex > 0.0 && best.is_none_or(|b| ex / norm > b.2) && !taken {
                         best = Some((k, d, ex / norm, target, ex));
                     }
                 };
@@ -455,6 +461,8 @@ impl Dmp {
             out.max_velocity_excess = out.max_velocity_excess.max(v0);
             out.max_node_excess = out.max_node_excess.max(e0_nodes);
             active.clear();
+            taken.clear();
+            taken.resize(3 * (n + 1), false);
             w0.clear();
             w0.extend_from_slice(prim.weights.joint(j));
             // C = [E (3 end rows); R_A], b = [0; targets - value_A(w0)], solved for the change
@@ -496,7 +504,7 @@ impl Dmp {
                     Some(_) => Weighting::Metric(dw, base),
                     None => Weighting::Weights(prim.weights.joint(j)),
                 };
-                let Some((k, d, _, target, _)) = worst(w, grid, active) else {
+                let Some((k, d, _, target, _)) = worst(w, grid, taken) else {
                     break;
                 };
                 let c = kj * scale(d);
@@ -514,6 +522,8 @@ impl Dmp {
                     break;
                 }
                 active.push((k, d));
+                let near = k.saturating_sub(sep - 1)..=(k + sep - 1).min(n);
+                taken[d * (n + 1)..(d + 1) * (n + 1)][near].fill(true);
                 row_nodes.push((k, d, c));
                 rhs.push(target - value(w0, k, d));
                 solve_factored(chol, rhs, z);
