@@ -51,6 +51,8 @@ pub(crate) struct Between {
     /// The interval (between samples `interval` and `interval + 1`) of the torque peak, or of
     /// the velocity peak when that is over its limit and the torque is not.
     pub interval: usize,
+    /// The time of the torque peak (s; in interval `interval` when the torque peak set it).
+    pub peak_time: f64,
 }
 
 /// Intervals on each side of the last peak that [`Planner::between_samples_probe`] checks.
@@ -312,8 +314,10 @@ impl Planner {
         fine_qdd.resize(LANES * d, 0.0);
         fine_tau.resize(LANES * d, 0.0);
         let mut filled = 0;
+        // The times and intervals of the gathered states (a batch can span intervals).
+        let mut times = [(0.0, 0); LANES];
         let mut flush = |filled: usize,
-                         interval: usize,
+                         times: &[(f64, usize); LANES],
                          b: &mut Between,
                          fine_q: &[f64],
                          fine_qd: &[f64],
@@ -338,8 +342,9 @@ impl Planner {
                 for j in 0..d {
                     let (q, qd) = (fine_q[l * d + j], fine_qd[l * d + j]);
                     let u = fine_tau[l * d + j].abs() / self.tau_max[j];
+                    let (t, interval) = times[l];
                     if u > b.peak {
-                        (b.peak, b.joint, b.interval) = (u, j, interval);
+                        (b.peak, b.joint, b.interval, b.peak_time) = (u, j, interval, t);
                     }
                     let v = qd.abs() / self.qd_max[j];
                     if v > b.vpeak {
@@ -357,9 +362,7 @@ impl Planner {
             }
             stop.is_some_and(|a| b.peak > a || b.vpeak > 1.0)
         };
-        let mut cur = range.start;
         for i in range {
-            cur = i;
             let (t0, t1) = (dec.times[i], dec.times[i + 1]);
             let m = ((t1 - t0) * rate - 1e-9).ceil().max(1.0) as usize;
             let (a, c) = (i * d..(i + 1) * d, (i + 1) * d..(i + 2) * d);
@@ -377,17 +380,66 @@ impl Planner {
                         &mut fine_qdd[r],
                     ),
                 );
+                times[filled] = (t, i);
                 filled += 1;
                 work.dynamics_states += 1;
                 if filled == LANES {
-                    if flush(filled, i, b, fine_q, fine_qd, fine_qdd, fine_tau) {
+                    if flush(filled, &times, b, fine_q, fine_qd, fine_qdd, fine_tau) {
                         return true;
                     }
                     filled = 0;
                 }
             }
         }
-        flush(filled, cur, b, fine_q, fine_qd, fine_qdd, fine_tau)
+        flush(filled, &times, b, fine_q, fine_qd, fine_qdd, fine_tau)
+    }
+
+    /// The slow-down factor (at most `s_max`) that brings the torque peak `b` found between the
+    /// samples to `target` utilisation and its speed within the limits: the exact split of that
+    /// state alone (as [`crate::scaling::TorqueSplit::min_scale_in`]), the state taken to stay at
+    /// its point of the path (the samples move when the motion is re-decoded, so the
+    /// re-decoded plan is checked again). `None` if no factor up to `s_max` does it.
+    pub(crate) fn between_peak_need(
+        &self,
+        s: &mut PlanScratch,
+        b: &Between,
+        target: f64,
+        s_max: f64,
+    ) -> Option<f64> {
+        let d = self.model.dof;
+        let i = b.interval;
+        if i + 1 >= s.dec.times.len() {
+            return None;
+        }
+        let PlanScratch {
+            dec,
+            rigid,
+            full,
+            data,
+            fine_q,
+            fine_qd,
+            fine_qdd,
+            peak_split,
+            ..
+        } = s;
+        let (a, c) = (i * d..(i + 1) * d, (i + 1) * d..(i + 2) * d);
+        crate::trajectory::hermite5(
+            (dec.times[i], dec.times[i + 1]),
+            (&dec.q[a.clone()], &dec.qd[a.clone()], &dec.qdd[a]),
+            (&dec.q[c.clone()], &dec.qd[c.clone()], &dec.qdd[c]),
+            b.peak_time,
+            (&mut fine_q[..d], &mut fine_qd[..d], &mut fine_qdd[..d]),
+        );
+        peak_split.compute(rigid, data, &fine_q[..d], &fine_qd[..d], &fine_qdd[..d]);
+        peak_split.min_scale_in(
+            full,
+            &self.tau_max,
+            &self.qd_max,
+            target,
+            1.0,
+            s_max,
+            self.settings.scaling_tolerance,
+        )
     }
 
     /// The joint-limit error of a position excursion found between the samples.

@@ -58,6 +58,8 @@ pub struct PlanScratch {
     pub(crate) pending: Vec<tomp_dmp3::WarpSegment>,
     /// What the current plan has done so far.
     pub(crate) work: PlanWork,
+    /// The time-scaling split of one state (the peak the check between the samples found).
+    pub(crate) peak_split: TorqueSplit,
     /// Decodes made with this scratch (never reset): names the decode in `dec`.
     pub(crate) epoch: u64,
     /// Rigid torques (friction off) of the samples of decode `rigid_of`, from its full check
@@ -255,6 +257,7 @@ impl Planner {
             warp: TimeWarp::with_capacity(WARP_CAPACITY),
             pending: Vec::with_capacity(crate::slowdown::MAX_CLUSTERS + 1),
             work: PlanWork::default(),
+            peak_split: TorqueSplit::new(d, 1),
             epoch: 0,
             rigid_tau: Vec::with_capacity(cap * d),
             rigid_of: None,
@@ -792,8 +795,12 @@ impl Planner {
             if scale >= s_max {
                 break;
             }
-            let step = over
-                .sqrt()
+            // A torque peak between the samples: the factor its own exact split asks for.
+            let need = (fine.peak > allowed && fine.peak >= peak)
+                .then(|| self.between_peak_need(s, &fine, allowed - BETWEEN_GUARD, s_max / scale))
+                .flatten();
+            let step = need
+                .unwrap_or(over.sqrt())
                 .max(fast)
                 .max(1.0 + 2.0 * st.scaling_tolerance)
                 .max(1.002);

@@ -197,6 +197,10 @@ pub(crate) const TORQUE_PASSES: usize = 2;
 /// Raises of the time scaling by the check between the samples before the plan is refused.
 pub(crate) const BETWEEN_RAISES: usize = 20;
 
+/// A raise for a torque peak between the samples aims this far (utilisation) under the allowed
+/// peak (the samples move when the motion is re-decoded).
+pub(crate) const BETWEEN_GUARD: f64 = 0.001;
+
 /// Largest relative speed overshoot of the prediction that the first torque correction removes
 /// together with the torque peaks (one correction and decode fewer) instead of a correction of
 /// its own before the torque check. Measured on the 2,025 4.1 test queries: 0.01, 0.03 and all
