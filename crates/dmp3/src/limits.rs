@@ -82,9 +82,20 @@ pub struct LimitScratch {
     /// `taken[d (n + 1) + k]`: derivative `d` at node `k` is within the separation of an
     /// active node of the same derivative (not a candidate).
     taken: Vec<bool>,
+    /// See [`LimitScratch::set_scan_residuals`].
+    scan_residuals: bool,
 }
 
 impl LimitScratch {
+    /// With `on`, the residuals of a correction ([`LimitCorrection`]'s `residual`,
+    /// `velocity_residual`) come from the scan's grid, which the grid kernel updates in single
+    /// precision (about 1e-6 of the motion), instead of an exact evaluation of the corrected
+    /// joint's grid (one product of the basis responses with the weights per corrected joint).
+    /// The corrected weights are the same either way. Off by default.
+    pub fn set_scan_residuals(&mut self, on: bool) {
+        self.scan_residuals = on;
+    }
+
     /// Room for `n` node bounds on one joint (a torque correction has up to one per output
     /// sample), so that a correction with that many allocates nothing.
     pub fn reserve_node_bounds(&mut self, n: usize) {
@@ -111,6 +122,7 @@ impl LimitScratch {
             row_nodes: Vec::with_capacity(r),
             base: Vec::new(),
             taken: Vec::with_capacity(3 * (settings.rk4_steps + 1)),
+            scan_residuals: false,
         }
     }
 }
@@ -328,6 +340,7 @@ impl Dmp {
             row_nodes,
             base,
             taken,
+            scan_residuals,
         } = scratch;
         // The kernel is built once per codec (a response computed per call would rebuild it).
         let kernel = match (&resp, metric) {
@@ -556,13 +569,15 @@ impl Dmp {
                 && !active.is_empty()
             {
                 // The weights from the last solve, and the residuals from the exact grid (the
-                // kernel is single precision).
+                // kernel is single precision) unless the scan's will do.
                 back_subst_t(g, m, dw);
                 let wj = prim.weights.joint_mut(j);
                 for a in 0..m {
                     wj[a] = w0[a] + dw[a];
                 }
-                grid_values(&resp, prim.weights.joint(j), e0, kj, true, grid);
+                if !*scan_residuals {
+                    grid_values(&resp, prim.weights.joint(j), e0, kj, true, grid);
+                }
             }
             let w = prim.weights.joint(j);
             for (a, b) in w.iter().zip(w0.iter()) {
@@ -1222,6 +1237,56 @@ mod tests {
             );
         }
         assert!((rf.node_residual - re.node_residual).abs() <= 1e-9 * re.max_node_excess);
+    }
+
+    #[test]
+    fn scan_residuals_leave_the_weights_and_approximate_the_exact_residuals() {
+        let dmp = Dmp::new(crate::Settings::default()).unwrap();
+        dmp.prepare_corrections();
+        let m = dmp.n_basis();
+        let mut weights = crate::Weights::zeros(2, m);
+        for (i, w) in weights.data.iter_mut().enumerate() {
+            *w = ((i as f64) * 0.29).cos() * 4e3;
+        }
+        let prim = Primitive {
+            duration: 0.5,
+            y_init: vec![0.1, -0.3],
+            goal: vec![0.9, 0.6],
+            weights,
+        };
+        let traj = dmp.decode(&prim, &crate::DecodeOptions::default()).unwrap();
+        // Upper limits a little under each joint's peak position: a path over its limit.
+        let peak = |j: usize| {
+            traj.q
+                .iter()
+                .skip(j)
+                .step_by(2)
+                .fold(f64::MIN, |a, &b| a.max(b))
+        };
+        let upper = [peak(0) - 0.01, peak(1) - 0.01];
+        let limits = PathLimits {
+            lower: &[-3.0, -3.0],
+            upper: &upper,
+            guard: 1e-3,
+            max_velocity: None,
+            velocity_guard: 2e-3,
+            max_nodes: 24,
+            metric: CorrectionMetric::Acceleration,
+            node_bounds: &[],
+        };
+        let (mut exact, mut scan) = (prim.clone(), prim.clone());
+        let mut scratch = LimitScratch::default();
+        let re = dmp
+            .keep_within_with(&mut exact, &limits, &mut scratch)
+            .unwrap();
+        scratch.set_scan_residuals(true);
+        let rs = dmp
+            .keep_within_with(&mut scan, &limits, &mut scratch)
+            .unwrap();
+        assert_eq!(exact.weights.data, scan.weights.data);
+        assert!(re.max_excursion > 5e-3 && re.joints == 2, "{re:?}");
+        assert!((re.residual - rs.residual).abs() <= 1e-6, "{re:?} {rs:?}");
+        assert_eq!(re.max_excursion, rs.max_excursion);
     }
 
     #[test]

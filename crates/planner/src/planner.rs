@@ -233,6 +233,8 @@ impl Planner {
         let reserve = |n: usize| Vec::with_capacity(n);
         let mut limits = LimitScratch::with_capacity(&self.model.dmp, CORRECTION_NODES);
         limits.reserve_node_bounds(cap);
+        // The planner re-decodes and checks every corrected path: the scan's residuals will do.
+        limits.set_scan_residuals(true);
         let mut dec_scratch = tomp_dmp3::DecodeScratch::new(d);
         dec_scratch.reserve_warp_segments(WARP_CAPACITY);
         PlanScratch {
