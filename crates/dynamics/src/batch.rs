@@ -521,6 +521,27 @@ fn inertia_mul(inertia: &crate::spatial::SpatialInertia, w: &XV, v: &XV) -> (XV,
     )
 }
 
+/// [`Model::friction_j`] of joint `i` at four velocities: the same operations in each lane.
+#[inline(always)]
+fn friction4(model: &Model, i: usize, qd: X) -> X {
+    match model.friction {
+        crate::Friction::Off => X::splat(0.0),
+        crate::Friction::Exact => {
+            let sign = X(qd.0.map(|v| {
+                if v > 0.0 {
+                    1.0
+                } else if v < 0.0 {
+                    -1.0
+                } else {
+                    0.0
+                }
+            }));
+            qd * model.viscous[i] + sign * model.coulomb[i]
+        }
+        crate::Friction::Smooth { .. } => X(qd.0.map(|v| model.friction_j(i, v))),
+    }
+}
+
 /// The backward pass: body forces `buf.f_n`, `buf.f_f` (moment, force) projected on the joint
 /// axes and carried to the parents. With `states = Some((qd, qdd))` each joint torque gets its
 /// armature and friction terms (and `rigid`, if given, the torque without friction); without,
@@ -547,17 +568,17 @@ fn backward(
                     tau[l * n + i] = t.0[l];
                 }
             }
-            (Some((qd, qdd)), None) => {
+            (Some((qd, qdd)), rigid) => {
+                let a = lane(qdd, n, i) * model.armature[i];
+                let full = t + (a + friction4(model, i, lane(qd, n, i)));
                 for l in 0..LANES {
-                    let a = model.armature[i] * qdd[l * n + i];
-                    tau[l * n + i] = t.0[l] + (a + model.friction_j(i, qd[l * n + i]));
+                    tau[l * n + i] = full.0[l];
                 }
-            }
-            (Some((qd, qdd)), Some(rigid)) => {
-                for l in 0..LANES {
-                    let a = model.armature[i] * qdd[l * n + i];
-                    rigid[l * n + i] = t.0[l] + a;
-                    tau[l * n + i] = t.0[l] + (a + model.friction_j(i, qd[l * n + i]));
+                if let Some(rigid) = rigid {
+                    let r = t + a;
+                    for l in 0..LANES {
+                        rigid[l * n + i] = r.0[l];
+                    }
                 }
             }
         }
