@@ -84,6 +84,8 @@ pub struct LimitScratch {
     taken: Vec<bool>,
     /// See [`LimitScratch::set_scan_residuals`].
     scan_residuals: bool,
+    /// The current joint's node bounds: (node, derivative, lower, upper).
+    joint_bounds: Vec<(usize, usize, f64, f64)>,
 }
 
 impl LimitScratch {
@@ -100,6 +102,8 @@ impl LimitScratch {
     /// sample), so that a correction with that many allocates nothing.
     pub fn reserve_node_bounds(&mut self, n: usize) {
         self.base.reserve(n.saturating_sub(self.base.len()));
+        self.joint_bounds
+            .reserve(n.saturating_sub(self.joint_bounds.len()));
     }
 
     /// Buffers sized for `settings` (its basis functions and RK4 grid) and up to `max_nodes`
@@ -123,6 +127,7 @@ impl LimitScratch {
             base: Vec::new(),
             taken: Vec::with_capacity(3 * (settings.rk4_steps + 1)),
             scan_residuals: false,
+            joint_bounds: Vec::new(),
         }
     }
 }
@@ -341,6 +346,7 @@ impl Dmp {
             base,
             taken,
             scan_residuals,
+            joint_bounds,
         } = scratch;
         // The kernel is built once per codec (a response computed per call would rebuild it).
         let kernel = match (&resp, metric) {
@@ -373,7 +379,15 @@ impl Dmp {
                 _ => inv_t * inv_t,
             };
             let node_of = |s: f64| ((s * n as f64).round() as usize).min(n);
-            let bounds = || limits.node_bounds.iter().filter(move |b| b.joint == j);
+            joint_bounds.clear();
+            joint_bounds.extend(
+                limits
+                    .node_bounds
+                    .iter()
+                    .filter(|b| b.joint == j)
+                    .map(|b| (node_of(b.s), b.derivative, b.lower, b.upper)),
+            );
+            let bounds = || joint_bounds.iter().copied();
             // One node's value (the node bounds and the pinned rows' targets); the scans of every
             // node read `grid` (see `grid_values`).
             let value = |w: &[f64], k: usize, d: usize| {
@@ -423,16 +437,15 @@ impl Dmp {
                         }
                     }
                 });
-                for (i, b) in bounds().enumerate() {
-                    let (k, d) = (node_of(b.s), b.derivative);
+                for (i, (k, d, lower, upper)) in bounds().enumerate() {
                     let v = match w {
                         Weighting::Weights(w) => value(w, k, d),
                         Weighting::Metric(u, base) => pinned_value(u, base[i], k, d),
                     };
-                    if v > b.upper {
-                        consider(k, d, v - b.upper, b.upper.abs().max(1e-9), b.upper);
-                    } else if v < b.lower {
-                        consider(k, d, b.lower - v, b.lower.abs().max(1e-9), b.lower);
+                    if v > upper {
+                        consider(k, d, v - upper, upper.abs().max(1e-9), upper);
+                    } else if v < lower {
+                        consider(k, d, lower - v, lower.abs().max(1e-9), lower);
                     }
                 }
                 best
@@ -454,9 +467,9 @@ impl Dmp {
                     }
                 });
                 let mut e = 0.0f64;
-                for b in bounds() {
-                    let v = value(w, node_of(b.s), b.derivative);
-                    e = e.max(v - b.upper).max(b.lower - v);
+                for (k, d, lower, upper) in bounds() {
+                    let v = value(w, k, d);
+                    e = e.max(v - upper).max(lower - v);
                 }
                 (p.max(0.0), v.max(0.0), e)
             };
@@ -489,7 +502,7 @@ impl Dmp {
             grid0.extend_from_slice(grid);
             base.clear();
             if kernel.is_some() {
-                base.extend(bounds().map(|b| value(w0, node_of(b.s), b.derivative)));
+                base.extend(bounds().map(|(k, d, _, _)| value(w0, k, d)));
             }
             for e in 0..3 {
                 r.clear();
