@@ -186,6 +186,29 @@ pub fn crba<'a>(model: &Model, data: &'a mut Data, q: &[f64]) -> &'a DMatrix<f64
     &data.mass_matrix
 }
 
+/// The diagonal of [`crba`]'s joint-space inertia matrix into `diag` (`nv` values): the same
+/// composite inertias and products for `k = j`, bit for bit, without the off-diagonal ones (a
+/// linearised torque correction needs only `M_jj`).
+///
+/// # Panics
+/// If `diag` is not `nv` long.
+pub fn mass_matrix_diagonal(model: &Model, data: &mut Data, q: &[f64], diag: &mut [f64]) {
+    assert_eq!(diag.len(), model.nv, "diag must have length nv");
+    world_placements(model, data, q);
+    world_inertias(model, data);
+    for i in (0..model.nv).rev() {
+        let c = if i + 1 < model.nv {
+            data.world[i].inertia.add(&data.world[i + 1].composite)
+        } else {
+            data.world[i].inertia
+        };
+        data.world[i].composite = c;
+        let wi = data.world[i];
+        let (fw, fv) = c.mul(&wi.s_w, &wi.s_v);
+        diag[i] = dot6(&fw, &fv, &wi.s_w, &wi.s_v) + model.armature[i];
+    }
+}
+
 fn inertia6(i: &crate::spatial::SpatialInertia) -> Matrix6<f64> {
     let mut m = Matrix6::zeros();
     let h = skew(&i.h);

@@ -154,8 +154,8 @@ mod spatial;
 mod urdf;
 
 pub use algorithms::{
-    aba, compute_rnea_derivatives, crba, gravity, kinetic_energy, nonlinear_effects,
-    potential_energy, rnea,
+    aba, compute_rnea_derivatives, crba, gravity, kinetic_energy, mass_matrix_diagonal,
+    nonlinear_effects, potential_energy, rnea,
 };
 pub use batch::{LANES, gravity4, rnea4, rnea4_rigid};
 pub use data::Data;

@@ -662,3 +662,23 @@ fn derivatives_with_exact_friction_away_from_zero_velocity() {
     assert!(err < 1e-6, "dtau_dqd with exact friction: rel {err:e}");
     assert!(model.coulomb.iter().any(|&c| c > 0.0) && model.viscous.iter().any(|&b| b > 0.0));
 }
+
+/// The mass matrix diagonal alone equals CRBA's diagonal bit for bit, on every model.
+#[test]
+fn the_mass_matrix_diagonal_is_crbas() {
+    let mut rng = ChaCha8Rng::seed_from_u64(17);
+    for (name, model) in models() {
+        let n = model.nv;
+        let mut data = Data::new(&model);
+        let mut diag = vec![f64::NAN; n];
+        for _ in 0..10 {
+            let q = rand_vec(&mut rng, n, 3.0);
+            tomp_dynamics::mass_matrix_diagonal(&model, &mut data, &q, &mut diag);
+            let m = crba(&model, &mut data, &q).clone();
+            for j in 0..n {
+                assert_eq!(diag[j].to_bits(), m[(j, j)].to_bits(), "{name} joint {j}");
+                assert!(diag[j] > 0.0);
+            }
+        }
+    }
+}

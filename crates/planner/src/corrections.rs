@@ -27,13 +27,19 @@ impl Planner {
             {
                 continue;
             }
-            let mm = tomp_dynamics::crba(&s.full, &mut s.data, &s.dec.q[i * d..(i + 1) * d]);
+            let mjj = &mut s.mass_diagonal;
+            tomp_dynamics::mass_matrix_diagonal(
+                &s.full,
+                &mut s.data,
+                &s.dec.q[i * d..(i + 1) * d],
+                mjj,
+            );
             for j in 0..d {
                 let (t, lim) = (row[j], target * self.tau_max[j]);
-                if t.abs() <= lim || mm[(j, j)] <= 0.0 || s.still[j] {
+                if t.abs() <= lim || mjj[j] <= 0.0 || s.still[j] {
                     continue;
                 }
-                let a = s.dec.qdd[i * d + j] + (t.signum() * lim - t) / mm[(j, j)];
+                let a = s.dec.qdd[i * d + j] + (t.signum() * lim - t) / mjj[j];
                 let (lower, upper) = if t > 0.0 {
                     (f64::NEG_INFINITY, a)
                 } else {

@@ -38,6 +38,8 @@ pub struct PlanScratch {
     pub(crate) limits: LimitScratch,
     /// Acceleration bounds of the torque correction.
     pub(crate) bounds: Vec<NodeBound>,
+    /// The mass matrix diagonal of one sample (the torque correction's linearisation).
+    pub(crate) mass_diagonal: Vec<f64>,
     /// Weights before the torque correction (restored if it does not help).
     pub(crate) backup: Vec<f64>,
     /// Joints whose start is their goal (they stay exactly still).
@@ -249,6 +251,7 @@ impl Planner {
             dec_scratch,
             limits,
             bounds: Vec::with_capacity(cap * d),
+            mass_diagonal: vec![0.0; d],
             backup: Vec::with_capacity(d * self.model.dmp.n_basis),
             still: vec![false; d],
             fine_q: vec![0.0; tomp_dynamics::LANES * d],
