@@ -167,14 +167,7 @@ pub fn crba<'a>(model: &Model, data: &'a mut Data, q: &[f64]) -> &'a DMatrix<f64
     world_inertias(model, data);
     let n = model.nv;
     for i in (0..n).rev() {
-        let c = if i + 1 < n {
-            data.world[i].inertia.add(&data.world[i + 1].composite)
-        } else {
-            data.world[i].inertia
-        };
-        data.world[i].composite = c;
-        let wi = data.world[i];
-        let (fw, fv) = c.mul(&wi.s_w, &wi.s_v);
+        let (fw, fv) = composite_force(model, data, i);
         for k in 0..=i {
             let wk = &data.world[k];
             let m = dot6(&fw, &fv, &wk.s_w, &wk.s_v);
@@ -197,16 +190,24 @@ pub fn mass_matrix_diagonal(model: &Model, data: &mut Data, q: &[f64], diag: &mu
     world_placements(model, data, q);
     world_inertias(model, data);
     for i in (0..model.nv).rev() {
-        let c = if i + 1 < model.nv {
-            data.world[i].inertia.add(&data.world[i + 1].composite)
-        } else {
-            data.world[i].inertia
-        };
-        data.world[i].composite = c;
-        let wi = data.world[i];
-        let (fw, fv) = c.mul(&wi.s_w, &wi.s_v);
+        let (fw, fv) = composite_force(model, data, i);
+        let wi = &data.world[i];
         diag[i] = dot6(&fw, &fv, &wi.s_w, &wi.s_v) + model.armature[i];
     }
+}
+
+/// CRBA's step for body `i` (after `i + 1`'s): its composite inertia `I^c_i` (world frame) into
+/// `data.world[i].composite`, and the force `I^c_i S_i` of its joint's motion.
+#[inline(always)]
+fn composite_force(model: &Model, data: &mut Data, i: usize) -> (V3, V3) {
+    let c = if i + 1 < model.nv {
+        data.world[i].inertia.add(&data.world[i + 1].composite)
+    } else {
+        data.world[i].inertia
+    };
+    data.world[i].composite = c;
+    let wi = &data.world[i];
+    c.mul(&wi.s_w, &wi.s_v)
 }
 
 fn inertia6(i: &crate::spatial::SpatialInertia) -> Matrix6<f64> {

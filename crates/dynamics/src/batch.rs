@@ -527,16 +527,7 @@ fn friction4(model: &Model, i: usize, qd: X) -> X {
     match model.friction {
         crate::Friction::Off => X::splat(0.0),
         crate::Friction::Exact => {
-            let sign = X(qd.0.map(|v| {
-                if v > 0.0 {
-                    1.0
-                } else if v < 0.0 {
-                    -1.0
-                } else {
-                    0.0
-                }
-            }));
-            qd * model.viscous[i] + sign * model.coulomb[i]
+            qd * model.viscous[i] + X(qd.0.map(crate::model::sign0)) * model.coulomb[i]
         }
         crate::Friction::Smooth { .. } => X(qd.0.map(|v| model.friction_j(i, v))),
     }

@@ -28,6 +28,18 @@ pub(crate) enum AxisKind {
     General,
 }
 
+/// `sign(v)` with `sign(0) = 0`: the exact Coulomb model's.
+#[inline(always)]
+pub(crate) fn sign0(v: f64) -> f64 {
+    if v > 0.0 {
+        1.0
+    } else if v < 0.0 {
+        -1.0
+    } else {
+        0.0
+    }
+}
+
 /// Per-body constants, precomputed at load time.
 #[derive(Debug, Clone)]
 pub(crate) struct Body {
@@ -349,16 +361,7 @@ impl Model {
     pub(crate) fn friction_j(&self, j: usize, qd: f64) -> f64 {
         match self.friction {
             Friction::Off => 0.0,
-            Friction::Exact => {
-                let s = if qd > 0.0 {
-                    1.0
-                } else if qd < 0.0 {
-                    -1.0
-                } else {
-                    0.0
-                };
-                self.viscous[j] * qd + self.coulomb[j] * s
-            }
+            Friction::Exact => self.viscous[j] * qd + self.coulomb[j] * sign0(qd),
             Friction::Smooth { velocity_scale } => {
                 self.viscous[j] * qd + self.coulomb[j] * (qd / velocity_scale).tanh()
             }
