@@ -161,7 +161,7 @@ pub use batch::{LANES, gravity4, rnea4, rnea4_rigid};
 pub use data::Data;
 pub use error::DynamicsError;
 pub use kinematics::{forward_kinematics, jacobian, tool_pose};
-pub use model::{ChainSpec, Friction, JointKind, Model, Payload, friction_torque};
+pub use model::{ChainSpec, Friction, JointKind, Model, Payload, friction_torque, sign0};
 
 impl Model {
     /// Loads a URDF file with the default chain (see [`Model::from_urdf_str_with`]).

@@ -28,9 +28,9 @@ pub(crate) enum AxisKind {
     General,
 }
 
-/// `sign(v)` with `sign(0) = 0`: the exact Coulomb model's.
+/// `sign(v)` with `sign(0) = 0` (and `sign(NaN) = 0`): the exact Coulomb model's.
 #[inline(always)]
-pub(crate) fn sign0(v: f64) -> f64 {
+pub fn sign0(v: f64) -> f64 {
     if v > 0.0 {
         1.0
     } else if v < 0.0 {

@@ -32,17 +32,8 @@ fn smoothstep(x: f64) -> f64 {
     x * x * (3.0 - 2.0 * x)
 }
 
-/// Exact sign with `sign(0) = 0` (and `sign(NaN) = 0`).
-#[inline]
-pub(super) fn sign0(v: f64) -> f64 {
-    if v > 0.0 {
-        1.0
-    } else if v < 0.0 {
-        -1.0
-    } else {
-        0.0
-    }
-}
+/// Exact sign with `sign(0) = 0` (and `sign(NaN) = 0`): the dynamics crate's.
+pub(super) use tomp_dynamics::sign0;
 
 /// `(m(q̇), m'(q̇), w(q̇))` of the bound for window `eps` (rad/s, > 0).
 #[inline]
