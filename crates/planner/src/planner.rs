@@ -68,9 +68,43 @@ pub struct PlanScratch {
     /// ([`tomp_dynamics::rnea4_rigid`]; the batched samples only).
     pub(crate) rigid_tau: Vec<f64>,
     pub(crate) rigid_of: Option<u64>,
+    /// A decode kept aside with its torques and rigid torques ([`PlanScratch::keep_decode`]).
+    pub(crate) kept_dec: tomp_dmp3::Trajectory,
+    pub(crate) kept_tau: Vec<f64>,
+    pub(crate) kept_rigid: Vec<f64>,
+}
+
+/// What [`PlanScratch::keep_decode`] needs to bring a decode back.
+#[derive(Clone, Copy, Debug)]
+pub(crate) struct Kept {
+    /// Whether the kept rigid torques were those of the kept decode.
+    rigid: bool,
 }
 
 impl PlanScratch {
+    /// Sets the current decode, its full check's torques `tau` and its rigid torques aside
+    /// (buffer swaps, no copy) before a decode that may be undone; the buffers left in their
+    /// place hold stale values until the next decode and full check write them whole.
+    pub(crate) fn keep_decode(&mut self, tau: &mut Vec<f64>) -> Kept {
+        std::mem::swap(&mut self.dec, &mut self.kept_dec);
+        std::mem::swap(tau, &mut self.kept_tau);
+        std::mem::swap(&mut self.rigid_tau, &mut self.kept_rigid);
+        Kept {
+            rigid: self.rigid_of == Some(self.epoch),
+        }
+    }
+
+    /// Brings the decode of [`PlanScratch::keep_decode`] back, with its torques, as a new decode
+    /// epoch (the decode scratch keeps the grid of the decode since, which the next decode of
+    /// the kept primitive integrates again).
+    pub(crate) fn restore_decode(&mut self, tau: &mut Vec<f64>, kept: Kept) {
+        std::mem::swap(&mut self.dec, &mut self.kept_dec);
+        std::mem::swap(tau, &mut self.kept_tau);
+        std::mem::swap(&mut self.rigid_tau, &mut self.kept_rigid);
+        self.epoch += 1;
+        self.rigid_of = kept.rigid.then_some(self.epoch);
+    }
+
     /// The exact time-scaling split ([`TorqueSplit::compute`]) of the decode in `dec`, from the
     /// rigid torques of its full check when it had one.
     pub(crate) fn compute_split(&mut self) {
@@ -266,6 +300,16 @@ impl Planner {
             epoch: 0,
             rigid_tau: Vec::with_capacity(cap * d),
             rigid_of: None,
+            kept_dec: tomp_dmp3::Trajectory {
+                n_joints: d,
+                times: reserve(cap),
+                q: reserve(cap * d),
+                qd: reserve(cap * d),
+                qdd: reserve(cap * d),
+                jerk: reserve(cap * d),
+            },
+            kept_tau: reserve(cap * d),
+            kept_rigid: reserve(cap * d),
             dec: tomp_dmp3::Trajectory {
                 n_joints: d,
                 times: reserve(cap),
@@ -720,18 +764,20 @@ impl Planner {
                     &mut s.limits,
                     &s.dec_scratch,
                 )?;
+                let kept = s.keep_decode(&mut out.trajectory.tau);
                 self.decode(&out.primitive, 1.0, s)?;
                 let (p, jt, vp) = self.full_check(s, &mut out.trajectory.tau);
                 if p >= peak || self.position_violation(s).is_some() {
-                    // No better (the linearisation failed): back to the weights before, and
-                    // the speed overshoot that was to go with it corrected alone.
+                    // No better (the linearisation failed): back to the weights before and their
+                    // checked decode, and the speed overshoot that was to go with it corrected
+                    // alone.
                     out.primitive.weights.data.copy_from_slice(&s.backup);
-                    self.decode(&out.primitive, 1.0, s)?;
+                    s.restore_decode(&mut out.trajectory.tau, kept);
                     if speed_pending {
                         self.path_correction(s, out, true)?;
                         speed_pending = false;
+                        (peak, joint, vpeak) = self.full_check(s, &mut out.trajectory.tau);
                     }
-                    (peak, joint, vpeak) = self.full_check(s, &mut out.trajectory.tau);
                     break;
                 }
                 speed_pending = false;
