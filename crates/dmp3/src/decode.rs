@@ -421,6 +421,7 @@ impl DecodeScratch {
     }
 
     /// See [`Decoder::sample_at`].
+    #[inline]
     fn sample_at(
         &mut self,
         dmp: &Dmp,
@@ -441,6 +442,7 @@ impl DecodeScratch {
 
     /// The warped sample at time `t` (see [`crate::warp`]): `s` from the warp's elapsed time
     /// `t / theta`, then the chain rule with the warp's `(s_dot, s_ddot, s_dddot)`.
+    #[inline]
     fn sample_warped(
         &mut self,
         dmp: &Dmp,
@@ -468,6 +470,7 @@ impl DecodeScratch {
     /// Writes the state at normalised time `s` (physical time `t`, for the error message) with
     /// `(s_dot, s_ddot, s_dddot)` = `rates`: `qd = e' s_dot`, `qdd = e'' s_dot^2 + e' s_ddot`,
     /// `jerk = e''' s_dot^3 + 3 e'' s_dot s_ddot + e' s_dddot`.
+    #[inline]
     fn write_sample(
         &mut self,
         dmp: &Dmp,
@@ -617,6 +620,7 @@ impl<'a> Decoder<'a> {
 /// The four septic Hermite derivatives of every joint: `out[d][j] = sum_r hw[d][r] x_r` with
 /// `x_r = node_r[j] sc[r % 4]`, summed in the order of `r`; `left` and `right` hold the two nodes'
 /// four derivatives, derivative-major over the joints.
+#[inline(always)]
 fn interp_all(theta: f64, sc: &[f64; 4], left: &[f64], right: &[f64], out: [&mut [f64]; 4]) {
     #[cfg(target_arch = "x86_64")]
     if std::arch::is_x86_feature_detected!("avx2") {
@@ -801,8 +805,40 @@ impl Dmp {
     }
 
     /// Samples at `times.sample_times(T)` into `out` from a `scratch` that `DecodeScratch::init`
-    /// set up, warped by `warp` if given.
+    /// set up, warped by `warp` if given; the sampling loop compiled for AVX2 + FMA where the CPU
+    /// has them (the interpolation kernel then inlines into it; the same operations).
     fn sample_all(
+        &self,
+        prim: &Primitive,
+        times: &DecodeOptions,
+        warp: Option<&TimeWarp>,
+        out: &mut Trajectory,
+        scratch: &mut DecodeScratch,
+    ) -> Result<(), Error> {
+        #[cfg(target_arch = "x86_64")]
+        if std::arch::is_x86_feature_detected!("avx2") && std::arch::is_x86_feature_detected!("fma")
+        {
+            // SAFETY: the CPU has the features the function is compiled for (checked above).
+            return unsafe { self.sample_all_avx2(prim, times, warp, out, scratch) };
+        }
+        self.sample_all_body(prim, times, warp, out, scratch)
+    }
+
+    #[cfg(target_arch = "x86_64")]
+    #[target_feature(enable = "avx2,fma")]
+    unsafe fn sample_all_avx2(
+        &self,
+        prim: &Primitive,
+        times: &DecodeOptions,
+        warp: Option<&TimeWarp>,
+        out: &mut Trajectory,
+        scratch: &mut DecodeScratch,
+    ) -> Result<(), Error> {
+        self.sample_all_body(prim, times, warp, out, scratch)
+    }
+
+    #[inline(always)]
+    fn sample_all_body(
         &self,
         prim: &Primitive,
         times: &DecodeOptions,
