@@ -86,23 +86,27 @@ impl PlanScratch {
     /// (buffer swaps, no copy) before a decode that may be undone; the buffers left in their
     /// place hold stale values until the next decode and full check write them whole.
     pub(crate) fn keep_decode(&mut self, tau: &mut Vec<f64>) -> Kept {
-        std::mem::swap(&mut self.dec, &mut self.kept_dec);
-        std::mem::swap(tau, &mut self.kept_tau);
-        std::mem::swap(&mut self.rigid_tau, &mut self.kept_rigid);
-        Kept {
+        let kept = Kept {
             rigid: self.rigid_of == Some(self.epoch),
-        }
+        };
+        self.swap_kept(tau);
+        kept
     }
 
     /// Brings the decode of [`PlanScratch::keep_decode`] back, with its torques, as a new decode
     /// epoch (the decode scratch keeps the grid of the decode since, which the next decode of
     /// the kept primitive integrates again).
     pub(crate) fn restore_decode(&mut self, tau: &mut Vec<f64>, kept: Kept) {
+        self.swap_kept(tau);
+        self.epoch += 1;
+        self.rigid_of = kept.rigid.then_some(self.epoch);
+    }
+
+    /// Exchanges the decode, its torques and rigid torques with the kept ones.
+    fn swap_kept(&mut self, tau: &mut Vec<f64>) {
         std::mem::swap(&mut self.dec, &mut self.kept_dec);
         std::mem::swap(tau, &mut self.kept_tau);
         std::mem::swap(&mut self.rigid_tau, &mut self.kept_rigid);
-        self.epoch += 1;
-        self.rigid_of = kept.rigid.then_some(self.epoch);
     }
 
     /// The exact time-scaling split ([`TorqueSplit::compute`]) of the decode in `dec`, from the
