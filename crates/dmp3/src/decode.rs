@@ -421,7 +421,7 @@ impl DecodeScratch {
     }
 
     /// See [`Decoder::sample_at`].
-    #[inline]
+    #[inline(always)]
     fn sample_at(
         &mut self,
         dmp: &Dmp,
@@ -442,7 +442,7 @@ impl DecodeScratch {
 
     /// The warped sample at time `t` (see [`crate::warp`]): `s` from the warp's elapsed time
     /// `t / theta`, then the chain rule with the warp's `(s_dot, s_ddot, s_dddot)`.
-    #[inline]
+    #[inline(always)]
     fn sample_warped(
         &mut self,
         dmp: &Dmp,
@@ -470,7 +470,7 @@ impl DecodeScratch {
     /// Writes the state at normalised time `s` (physical time `t`, for the error message) with
     /// `(s_dot, s_ddot, s_dddot)` = `rates`: `qd = e' s_dot`, `qdd = e'' s_dot^2 + e' s_ddot`,
     /// `jerk = e''' s_dot^3 + 3 e'' s_dot s_ddot + e' s_dddot`.
-    #[inline]
+    #[inline(always)]
     fn write_sample(
         &mut self,
         dmp: &Dmp,
