@@ -519,9 +519,10 @@ impl Planner {
     /// Pipeline: input checks -> GP mean (eq. 4) -> primitive with the query's start and goal ->
     /// terminal correction -> decode at the control rate -> a path slightly over a joint limit
     /// or a speed slightly over a velocity limit: smallest weight change that removes it (end
-    /// state kept), re-decode -> full RNEA at every sample -> torque slightly over the goal:
-    /// linearised acceleration bounds met by the same correction, re-decode and full RNEA
-    /// (twice at most) -> if the
+    /// state kept), re-decode (a speed overshoot of at most 3 % alone waits for the torque
+    /// correction, which removes it with the torque peaks) -> full RNEA at every sample -> torque
+    /// slightly over the goal: linearised acceleration bounds met by the same correction,
+    /// re-decode and full RNEA (twice at most; a pass that does not help is undone) -> if the
     /// torque (beyond the margin) or a velocity limit is violated: the local slow-down (a time
     /// warp around the offending samples, re-decoded and checked with full RNEA, three passes at
     /// most; [`PlanSettings::slowdown_ramp`]), then if still needed the smallest uniform time
