@@ -48,7 +48,10 @@
 //!    time-scaling goal by at most [`PlanSettings::max_torque_correction`], the torque at each
 //!    offending sample is linearised as \(\Delta\tau_j \approx M_{jj}(q)\,\Delta\ddot q_j\), which
 //!    bounds \(\ddot q_j\) there, and the same least-squares correction meets those bounds too
-//!    (two passes, each re-decoded and re-checked; undone if the peak does not drop). A
+//!    (two passes, each re-decoded and re-checked; undone if the peak does not drop). A speed
+//!    overshoot of at most 3 % is then left to the first pass instead of a correction of its
+//!    own (0.895 -> 0.903 % mean sub-optimality on the 4.1 test set, one correction, decode
+//!    and check fewer). A
 //!    time-optimal motion saturates one joint at a time, so a predicted spike elsewhere would
 //!    otherwise slow the whole motion: on the 4.1 test set 0.92 -> 0.67 % mean sub-optimality
 //!    after prolong, and 1.94 -> 0.68 % when scaling to the nominal limit.
