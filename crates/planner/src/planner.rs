@@ -271,6 +271,14 @@ impl Planner {
             .set_friction(Friction::Off)
             .expect("Off is a valid friction model");
         let reserve = |n: usize| Vec::with_capacity(n);
+        let decoded = || tomp_dmp3::Trajectory {
+            n_joints: d,
+            times: reserve(cap),
+            q: reserve(cap * d),
+            qd: reserve(cap * d),
+            qdd: reserve(cap * d),
+            jerk: reserve(cap * d),
+        };
         let mut limits = LimitScratch::with_capacity(&self.model.dmp, CORRECTION_NODES);
         limits.reserve_node_bounds(cap);
         // The planner re-decodes and checks every corrected path: the scan's residuals will do.
@@ -304,24 +312,10 @@ impl Planner {
             epoch: 0,
             rigid_tau: Vec::with_capacity(cap * d),
             rigid_of: None,
-            kept_dec: tomp_dmp3::Trajectory {
-                n_joints: d,
-                times: reserve(cap),
-                q: reserve(cap * d),
-                qd: reserve(cap * d),
-                qdd: reserve(cap * d),
-                jerk: reserve(cap * d),
-            },
+            kept_dec: decoded(),
             kept_tau: reserve(cap * d),
             kept_rigid: reserve(cap * d),
-            dec: tomp_dmp3::Trajectory {
-                n_joints: d,
-                times: reserve(cap),
-                q: reserve(cap * d),
-                qd: reserve(cap * d),
-                qdd: reserve(cap * d),
-                jerk: reserve(cap * d),
-            },
+            dec: decoded(),
         }
     }
 
