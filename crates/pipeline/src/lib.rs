@@ -83,11 +83,13 @@ pub mod progress;
 pub mod ruckig;
 pub mod scenario;
 pub mod sweep;
+mod targets;
 mod train;
 mod train_dir;
 
 pub use error::{PipelineError, Result};
 pub use progress::{Progress, Silent};
+pub use targets::{TargetLimits, TargetReport};
 pub use train::{
     CompressionReport, HyperparameterChoice, OutputCompression, Spread, TrainReport, TrainSettings,
     fit_output_basis, train, train_with_progress,

@@ -3,6 +3,7 @@
 
 use crate::dataset::{Dataset, Record};
 use crate::error::PipelineError;
+use crate::targets::{TargetLimits, TargetReport};
 use rayon::prelude::*;
 use serde::{Deserialize, Serialize};
 use std::time::Instant;
@@ -221,6 +222,10 @@ pub struct TrainSettings {
     /// Compression of the weight outputs. Default [`OutputCompression::default`] (principal
     /// components to an RMS reconstruction error of 3e-3 weight standard deviations).
     pub compression: OutputCompression,
+    /// Whether the encoded targets are brought within the robot's limits before the final GP
+    /// fit. Default [`TargetLimits::Off`].
+    #[serde(default)]
+    pub targets: TargetLimits,
 }
 
 impl Default for TrainSettings {
@@ -243,6 +248,7 @@ impl Default for TrainSettings {
             dt: 0.004,
             jitter: 1e-6,
             compression: OutputCompression::default(),
+            targets: TargetLimits::default(),
         }
     }
 }
@@ -278,6 +284,11 @@ impl TrainSettings {
             if max_components == Some(0) {
                 return bad("compression.max_components", "must be > 0 when given");
             }
+        }
+        if let TargetLimits::Correct { goal, passes } = self.targets
+            && !(goal.is_finite() && goal > 0.0 && passes > 0)
+        {
+            return bad("targets", "goal must be finite and > 0, passes > 0");
         }
         match &self.hyper {
             HyperparameterChoice::Fixed(h) => h.validate()?,
@@ -372,8 +383,12 @@ pub struct TrainReport {
     /// The weight compression and its reconstruction error on the training weights (`None`
     /// with [`OutputCompression::None`]).
     pub compression: Option<CompressionReport>,
-    /// Seconds spent computing the compression (wall; 0 without).
+    /// Seconds spent computing the compression (wall; 0 without; the last fit's with
+    /// [`TargetLimits::Correct`]).
     pub compression_seconds: f64,
+    /// What the target correction did (`None` with [`TargetLimits::Off`]).
+    #[serde(default)]
+    pub targets: Option<TargetReport>,
 }
 
 struct Encoded {
@@ -486,6 +501,99 @@ fn broadcast(h: &Hyperparameters, d: usize) -> Result<Hyperparameters, PipelineE
     }
 }
 
+/// The GP of a model and its output compression, with the time they took.
+struct Fit {
+    gp: SparseGp,
+    basis: Option<OutputBasis>,
+    compression: Option<CompressionReport>,
+    compression_seconds: f64,
+    seconds: f64,
+}
+
+/// The weight compression (the GP learns (scores, T_f) instead of (weights, T_f)) and the GP
+/// fit of the `n x dout` row-major targets `ys` (weights, then T_f) at the inputs `xs`.
+fn fit_outputs(
+    xs: &[f64],
+    ys: &[f64],
+    din: usize,
+    dout: usize,
+    hyper: &Hyperparameters,
+    settings: &TrainSettings,
+    progress: &dyn crate::Progress,
+) -> Result<Fit, PipelineError> {
+    let n = ys.len() / dout;
+    let t_c = Instant::now();
+    let (basis, compression, gp_ys) = match settings.compression {
+        OutputCompression::None => (None, None, None),
+        OutputCompression::Pca {
+            tolerance,
+            max_components,
+        } => {
+            let nw = dout - 1;
+            let mut w = Vec::with_capacity(n * nw);
+            for y in ys.chunks_exact(dout) {
+                w.extend_from_slice(&y[..nw]);
+            }
+            let (basis, scores, rep) = compress(&w, nw, tolerance, max_components)?;
+            let k = basis.components;
+            let mut out = Vec::with_capacity(n * (k + 1));
+            for (i, y) in ys.chunks_exact(dout).enumerate() {
+                out.extend_from_slice(&scores[i * k..(i + 1) * k]);
+                out.push(y[nw]);
+            }
+            (Some(basis), Some(rep), Some((out, k + 1)))
+        }
+    };
+    let compression_seconds = if compression.is_some() {
+        t_c.elapsed().as_secs_f64()
+    } else {
+        0.0
+    };
+    let gp_samples = match &gp_ys {
+        Some((y, p)) => Samples::new(xs, din, y, *p)?,
+        None => Samples::new(xs, din, ys, dout)?,
+    };
+    let m = settings.num_inducing.min(n);
+    let t2 = Instant::now();
+    progress.start("GP fit", 1);
+    // sgpr raises the jitter of K_mm itself when that factorisation fails; B = I + L^-1 S L^-T /
+    // s_n^2 can still lose definiteness in rounding when K_mm is nearly singular (near-duplicate
+    // inducing inputs, as the tilted poses of scenario 4.2 give) and the noise is small, so the
+    // whole fit is retried with a 100x larger jitter, up to 1e-2 (the report says which was used).
+    let mut jitter = settings.jitter;
+    let gp = loop {
+        let fit = SparseGp::fit(
+            &gp_samples,
+            hyper,
+            &SparseSettings {
+                num_inducing: m,
+                inducing: InducingSelection::Random {
+                    seed: settings.seed,
+                },
+                jitter,
+                max_jitter: jitter.max(1e-2),
+                keep_variance: settings.keep_variance,
+                ..SparseSettings::default()
+            },
+        );
+        match fit {
+            Err(tomp_sgpr::SgprError::NotPositiveDefinite { .. }) if jitter * 100.0 <= 1e-2 => {
+                jitter *= 100.0;
+            }
+            other => break other?,
+        }
+    };
+    progress.advance(1);
+    progress.finish();
+    Ok(Fit {
+        gp,
+        basis,
+        compression,
+        compression_seconds,
+        seconds: t2.elapsed().as_secs_f64(),
+    })
+}
+
 /// Trains a planner model on the solved records of `dataset` for `robot`.
 ///
 /// Every solved record is DMP³-encoded in parallel (rayon) from its q, qd, qdd and duration,
@@ -588,74 +696,8 @@ pub fn train_with_progress(
         0.0
     };
 
-    // Weight compression: the GP learns (scores, T_f) instead of (weights, T_f).
-    let t_c = Instant::now();
-    let (output_basis, compression, gp_ys) = match settings.compression {
-        OutputCompression::None => (None, None, None),
-        OutputCompression::Pca {
-            tolerance,
-            max_components,
-        } => {
-            let nw = dout - 1;
-            let mut w = Vec::with_capacity(n * nw);
-            for e in &encoded {
-                w.extend_from_slice(&e.y[..nw]);
-            }
-            let (basis, scores, rep) = compress(&w, nw, tolerance, max_components)?;
-            let k = basis.components;
-            let mut out = Vec::with_capacity(n * (k + 1));
-            for (i, e) in encoded.iter().enumerate() {
-                out.extend_from_slice(&scores[i * k..(i + 1) * k]);
-                out.push(e.y[nw]);
-            }
-            (Some(basis), Some(rep), Some((out, k + 1)))
-        }
-    };
-    let compression_seconds = if compression.is_some() {
-        t_c.elapsed().as_secs_f64()
-    } else {
-        0.0
-    };
-    let gp_samples = match &gp_ys {
-        Some((y, p)) => Samples::new(&xs, din, y, *p)?,
-        None => samples,
-    };
-
     progress.advance(1);
     progress.finish();
-    let m = settings.num_inducing.min(n);
-    let t2 = Instant::now();
-    progress.start("GP fit", 1);
-    // sgpr raises the jitter of K_mm itself when that factorisation fails; B = I + L^-1 S L^-T /
-    // s_n^2 can still lose definiteness in rounding when K_mm is nearly singular (near-duplicate
-    // inducing inputs, as the tilted poses of scenario 4.2 give) and the noise is small, so the
-    // whole fit is retried with a 100x larger jitter, up to 1e-2 (the report says which was used).
-    let mut jitter = settings.jitter;
-    let gp = loop {
-        let fit = SparseGp::fit(
-            &gp_samples,
-            &hyper,
-            &SparseSettings {
-                num_inducing: m,
-                inducing: InducingSelection::Random {
-                    seed: settings.seed,
-                },
-                jitter,
-                max_jitter: jitter.max(1e-2),
-                keep_variance: settings.keep_variance,
-                ..SparseSettings::default()
-            },
-        );
-        match fit {
-            Err(tomp_sgpr::SgprError::NotPositiveDefinite { .. }) if jitter * 100.0 <= 1e-2 => {
-                jitter *= 100.0;
-            }
-            other => break other?,
-        }
-    };
-    progress.advance(1);
-    progress.finish();
-    let fit_seconds = t2.elapsed().as_secs_f64();
 
     // Training ranges.
     let mut input_min = vec![f64::INFINITY; din];
@@ -669,11 +711,44 @@ pub fn train_with_progress(
     let durations: Vec<f64> = encoded.iter().map(|e| e.duration).collect();
     let dmin = durations.iter().fold(f64::INFINITY, |a, &b| a.min(b));
     let dmax = durations.iter().fold(0.0f64, |a, &b| a.max(b));
+    let assemble = |gp: SparseGp, output_basis: Option<OutputBasis>| TrainedModel {
+        robot_name: model.name.clone(),
+        scenario: scenario.to_string(),
+        dof: d,
+        dmp: settings.dmp,
+        payload_range: (input_min[2 * d], input_max[2 * d]),
+        duration_range: (dmin, dmax),
+        input_min: input_min.clone(),
+        input_max: input_max.clone(),
+        torque_scale: dataset.meta.torque_scale,
+        dt: settings.dt,
+        training_queries: n,
+        gp,
+        output_basis,
+        robot: robot.clone(),
+    };
+
+    // The GP on the encoded targets; with `targets`, those targets are brought within the
+    // limits by the planner this first model makes (its corrections need no prediction) and
+    // the GP is fitted again on them, with the same hyperparameters.
+    let mut fit = fit_outputs(&xs, &ys, din, dout, &hyper, settings, progress)?;
+    let mut fit_seconds = fit.seconds;
+    let targets = match settings.targets {
+        TargetLimits::Off => None,
+        TargetLimits::Correct { goal, passes } => {
+            let planner = tomp_planner::Planner::from_trained(assemble(fit.gp, fit.basis))?;
+            let rep =
+                crate::targets::correct_targets(&planner, &xs, &mut ys, goal, passes, progress)?;
+            fit = fit_outputs(&xs, &ys, din, dout, &hyper, settings, progress)?;
+            fit_seconds += fit.seconds;
+            Some(rep)
+        }
+    };
     let col = |f: fn(&Encoded) -> f64| -> Vec<f64> { encoded.iter().map(f).collect() };
     let weights = col(|e| e.wmax);
     let report = TrainReport {
         n,
-        m: gp.num_inducing(),
+        m: fit.gp.num_inducing(),
         failed_records_skipped: failed,
         position_error: Spread::of(&col(|e| e.pos)),
         velocity_error: Spread::of(&col(|e| e.vel)),
@@ -686,28 +761,13 @@ pub fn train_with_progress(
         encode_seconds,
         hyper_seconds,
         fit_seconds,
-        hyperparameters: gp.hyperparameters().clone(),
+        hyperparameters: fit.gp.hyperparameters().clone(),
         hyper_objective,
         hyper_status,
-        jitter_used: gp.jitter_used(),
-        compression,
-        compression_seconds,
+        jitter_used: fit.gp.jitter_used(),
+        compression: fit.compression,
+        compression_seconds: fit.compression_seconds,
+        targets,
     };
-    let trained = TrainedModel {
-        robot_name: model.name.clone(),
-        scenario: scenario.to_string(),
-        dof: d,
-        dmp: settings.dmp,
-        payload_range: (input_min[2 * d], input_max[2 * d]),
-        duration_range: (dmin, dmax),
-        input_min,
-        input_max,
-        torque_scale: dataset.meta.torque_scale,
-        dt: settings.dt,
-        training_queries: n,
-        gp,
-        output_basis,
-        robot,
-    };
-    Ok((trained, report))
+    Ok((assemble(fit.gp, fit.basis), report))
 }

@@ -128,3 +128,96 @@ fn fixture_models_match_a_fresh_training() {
     }
     let _: Option<PlanError> = None;
 }
+
+/// Peak torque utilisation of the model's prediction at `x`, decoded at the model's rate and
+/// checked with a fresh dynamics model (scalar RNEA, the record's payload), and its duration.
+fn predicted_peak(model: &TrainedModel, x: &[f64]) -> (f64, f64) {
+    let y = model.predict_mean(x).unwrap();
+    let dmp = tomp_dmp3::Dmp::new(model.dmp).unwrap();
+    let mut prim =
+        tomp_dmp3::Primitive::from_output_vector(&y, model.dmp.n_basis, &x[..6], &x[6..12])
+            .unwrap();
+    dmp.correct_end_state_in_place(&mut prim).unwrap();
+    let opts = tomp_dmp3::DecodeOptions {
+        dt: model.dt,
+        tau: 1.0,
+        tail: 0.0,
+    };
+    let tr = dmp.decode(&prim, &opts).unwrap();
+    let mut m = tomp_dynamics::Model::from_urdf_str(IRB).unwrap();
+    m.set_payload(&model.robot.payload(x[12])).unwrap();
+    let mut data = tomp_dynamics::Data::new(&m);
+    let mut peak = 0.0f64;
+    for i in 0..tr.len() {
+        let r = i * 6..(i + 1) * 6;
+        let tau = tomp_dynamics::rnea(
+            &m,
+            &mut data,
+            &tr.q[r.clone()],
+            &tr.qd[r.clone()],
+            &tr.qdd[r],
+        );
+        for (t, lim) in tau.iter().zip(&m.effort_limit) {
+            peak = peak.max(t.abs() / lim);
+        }
+    }
+    (peak, prim.duration)
+}
+
+#[test]
+fn targets_over_the_limits_are_corrected_before_the_fit() {
+    use tomp_pipeline::{TargetLimits, TrainSettings, train};
+    // The stand-in motions 20 % faster: a third of them over the IRB 1100's torque limits.
+    let mut ds = dataset(4, 2);
+    for r in ds.records.iter_mut().filter(|r| r.duration.is_finite()) {
+        let x = r.x.clone();
+        *r = quintic_record_in(r.index, &x[..6], &x[6..12], x[12], r.duration / 1.2);
+    }
+    let off = settings();
+    let on = TrainSettings {
+        targets: TargetLimits::Correct {
+            goal: 1.0,
+            passes: 4,
+        },
+        ..settings()
+    };
+    let (plain, rep_off) = train(&ds, RobotSpec::from_urdf(IRB), "test", &off).unwrap();
+    let (kept, rep) = train(&ds, RobotSpec::from_urdf(IRB), "test", &on).unwrap();
+    assert!(rep_off.targets.is_none());
+    let t = rep.targets.expect("a target report");
+    let n = rep.n;
+    assert_eq!((t.failed, t.goal), (0, 1.0));
+    // Measured: 35 of 96 over before, 0 after; torque peak p95 1.125 -> 0.993, max 1.185 ->
+    // 0.997 (the others are within already and kept).
+    assert!(t.over_before * 4 >= n, "{t:?}");
+    assert_eq!(t.corrected, t.over_before, "{t:?}");
+    assert!(t.over_after * 10 <= t.over_before, "{t:?}");
+    assert!(t.torque_after.max < t.torque_before.max, "{t:?}");
+    assert!(t.speed_after.max <= 1.0 + 1e-6, "{t:?}");
+    // The GP (noise 1e-5, every record an inducing point) reproduces its targets up to its
+    // own error (the weights' principal components, the fit): at the training queries the
+    // corrected model's motions are at the limits where the plain model's are over, at the
+    // same durations. Measured: 31 of 96 plain predictions over (1.011 to 1.184), the
+    // corrected model's at 0.988 to 1.017 there, all lower.
+    let (mut over, mut fixed) = (0, 0);
+    for r in ds.records.iter().filter(|r| r.duration.is_finite()) {
+        let (p0, t0) = predicted_peak(&plain, &r.x);
+        let (p1, t1) = predicted_peak(&kept, &r.x);
+        assert!(
+            (t0 - r.duration).abs() < 1e-3 * r.duration,
+            "{t0} vs {}",
+            r.duration
+        );
+        assert!(
+            (t1 - r.duration).abs() < 1e-3 * r.duration,
+            "{t1} vs {}",
+            r.duration
+        );
+        if p0 > 1.01 {
+            over += 1;
+            fixed += usize::from(p1 <= 1.035 && p1 < p0);
+        }
+    }
+    assert!(over * 5 >= n, "only {over} of {n} predictions over");
+    assert_eq!(fixed, over, "{fixed} of {over} brought to the limits");
+}

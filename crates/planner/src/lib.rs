@@ -128,6 +128,7 @@ mod planner;
 pub mod scaling;
 mod settings;
 mod slowdown;
+mod targets;
 mod trajectory;
 
 pub use error::PlanError;
@@ -136,4 +137,5 @@ pub use io::{PlanInput, PlanOutput, PlanWork, Source, Warnings};
 pub use model::{OutputBasis, RobotSpec, TrainedModel};
 pub use planner::{PlanScratch, Planner};
 pub use settings::{Fallback, NoveltyMode, PlanSettings, TimeScaling};
+pub use targets::TargetCorrection;
 pub use trajectory::{State, Trajectory};

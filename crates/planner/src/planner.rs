@@ -411,7 +411,7 @@ impl Planner {
     /// decode is in `s.dec`: the smallest weight change that keeps it within the joint limits
     /// (and speed limits), re-decoded and position-checked. Returns the largest excursion
     /// beyond a limit it found.
-    fn path_correction(
+    pub(crate) fn path_correction(
         &self,
         s: &mut PlanScratch,
         out: &mut PlanOutput,
@@ -438,6 +438,55 @@ impl Planner {
             return Err(e);
         }
         Ok(r.max_excursion)
+    }
+
+    /// One torque correction of the primitive in `out` whose decode and full check (torques in
+    /// `out.trajectory.tau`, peaks `(peak, vpeak)`) are in `s`: linearised acceleration bounds
+    /// toward `goal` utilisation at every sample over it, met by the smallest weight change
+    /// that keeps the end state, the joint limits and (unless the speed is far over) the speed
+    /// limits; re-decoded and checked with full RNEA. `Some(check)` when it lowered the torque
+    /// peak without leaving the joint limits (its decode and check in `s`), `None` when no
+    /// sample was over or it did not help (the linearisation failed: the weights before and
+    /// their checked decode are back).
+    pub(crate) fn torque_pass(
+        &self,
+        s: &mut PlanScratch,
+        out: &mut PlanOutput,
+        goal: f64,
+        (peak, vpeak): (f64, f64),
+    ) -> Result<Option<Check>, PlanError> {
+        self.torque_bounds(s, &out.trajectory.tau, goal - TORQUE_GUARD);
+        if s.bounds.is_empty() {
+            return Ok(None);
+        }
+        s.backup.clear();
+        s.backup.extend_from_slice(&out.primitive.weights.data);
+        let speed = (vpeak <= 1.0 + self.settings.max_speed_correction).then_some(&self.qd_max[..]);
+        s.work.corrections += 1;
+        self.dmp.keep_within_decoded(
+            &mut out.primitive,
+            &PathLimits {
+                lower: &self.robot.lower,
+                upper: &self.robot.upper,
+                guard: LIMIT_GUARD,
+                max_velocity: speed,
+                velocity_guard: SPEED_GUARD,
+                max_nodes: CORRECTION_NODES,
+                metric: CorrectionMetric::Acceleration,
+                node_bounds: &s.bounds,
+            },
+            &mut s.limits,
+            &s.dec_scratch,
+        )?;
+        let kept = s.keep_decode(&mut out.trajectory.tau);
+        self.decode(&out.primitive, 1.0, s)?;
+        let check = self.full_check(s, &mut out.trajectory.tau);
+        if check.0 >= peak || self.position_violation(s).is_some() {
+            out.primitive.weights.data.copy_from_slice(&s.backup);
+            s.restore_decode(&mut out.trajectory.tau, kept);
+            return Ok(None);
+        }
+        Ok(Some(check))
     }
 
     /// The smallest uniform factor in `[s_min, s_max]` that brings the decode in `s.dec` (at
@@ -740,54 +789,20 @@ impl Planner {
         if correctable(peak) {
             out.torque_correction = peak;
             for _ in 0..TORQUE_PASSES {
-                self.torque_bounds(s, &out.trajectory.tau, goal - TORQUE_GUARD);
-                if s.bounds.is_empty() {
+                // No bounds, or no better: the speed overshoot that was to go with it is
+                // corrected alone below.
+                let Some(check) = self.torque_pass(s, out, goal, (peak, vpeak))? else {
                     break;
-                }
-                s.backup.clear();
-                s.backup.extend_from_slice(&out.primitive.weights.data);
-                let speed = (vpeak <= 1.0 + st.max_speed_correction).then_some(&self.qd_max[..]);
-                s.work.corrections += 1;
-                self.dmp.keep_within_decoded(
-                    &mut out.primitive,
-                    &PathLimits {
-                        lower: &self.robot.lower,
-                        upper: &self.robot.upper,
-                        guard: LIMIT_GUARD,
-                        max_velocity: speed,
-                        velocity_guard: SPEED_GUARD,
-                        max_nodes: CORRECTION_NODES,
-                        metric: CorrectionMetric::Acceleration,
-                        node_bounds: &s.bounds,
-                    },
-                    &mut s.limits,
-                    &s.dec_scratch,
-                )?;
-                let kept = s.keep_decode(&mut out.trajectory.tau);
-                self.decode(&out.primitive, 1.0, s)?;
-                let (p, jt, vp) = self.full_check(s, &mut out.trajectory.tau);
-                if p >= peak || self.position_violation(s).is_some() {
-                    // No better (the linearisation failed): back to the weights before and their
-                    // checked decode, and the speed overshoot that was to go with it corrected
-                    // alone.
-                    out.primitive.weights.data.copy_from_slice(&s.backup);
-                    s.restore_decode(&mut out.trajectory.tau, kept);
-                    if speed_pending {
-                        self.path_correction(s, out, true)?;
-                        speed_pending = false;
-                        (peak, joint, vpeak) = self.full_check(s, &mut out.trajectory.tau);
-                    }
-                    break;
-                }
+                };
                 speed_pending = false;
-                (peak, joint, vpeak) = (p, jt, vp);
+                (peak, joint, vpeak) = check;
                 if peak <= goal {
                     break;
                 }
             }
         }
         if speed_pending {
-            // No torque correction ran (no bounds): the speed alone.
+            // No torque correction ran or kept: the speed alone.
             self.path_correction(s, out, true)?;
             (peak, joint, vpeak) = self.full_check(s, &mut out.trajectory.tau);
         }

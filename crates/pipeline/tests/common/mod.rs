@@ -19,7 +19,11 @@ use tomp_pipeline::{HyperparameterChoice, TrainReport, TrainSettings, train};
 use tomp_planner::{RobotSpec, TrainedModel};
 
 pub fn quintic_record(index: usize, a: &[f64], b: &[f64], mu: f64) -> Record {
-    let tf = duration(a, b, mu);
+    quintic_record_in(index, a, b, mu, duration(a, b, mu))
+}
+
+/// [`quintic_record`] of duration `tf`.
+pub fn quintic_record_in(index: usize, a: &[f64], b: &[f64], mu: f64, tf: f64) -> Record {
     let k = (tf / DT - 1e-6).ceil() as usize;
     let times: Vec<f64> = (0..k).map(|i| i as f64 * DT).chain([tf]).collect();
     let (mut q, mut qd, mut qdd) = (vec![], vec![], vec![]);
