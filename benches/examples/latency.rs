@@ -16,7 +16,9 @@
 //! slowest calls (query index, repetition), and what the learned plans did on average
 //! ([`tomp_planner::PlanWork`]: all of them, the slowest 10 % and 1 %). With the environment
 //! variable `TOMP_LATENCY_DURATIONS=FILE` it also writes the plan durations of the first
-//! repetition (JSON array, `null` for an error), to compare two builds plan by plan.
+//! repetition (JSON array, `null` for an error), to compare two builds plan by plan;
+//! `TOMP_LATENCY_TIMES=FILE` their thread CPU, `TOMP_LATENCY_PLANS=FILE` what each did (thread
+//! CPU, [`tomp_planner::PlanWork`], corrections, time scaling, warp segments).
 
 use std::time::Instant;
 use tomp_planner::clock::thread_cpu_time;
@@ -103,6 +105,8 @@ fn main() -> Result<(), Box<dyn std::error::Error>> {
     let mut durations = Vec::new();
     // Thread CPU of the first repetition, written to `TOMP_LATENCY_TIMES`.
     let mut first_cpu = Vec::new();
+    // What each plan of the first repetition did, written to `TOMP_LATENCY_PLANS`.
+    let mut plans = Vec::new();
     // Why queries went to the fallback, or failed (the start of the reason), with their count.
     let mut reasons: std::collections::BTreeMap<String, usize> = Default::default();
     for rep in 0..reps {
@@ -126,6 +130,16 @@ fn main() -> Result<(), Box<dyn std::error::Error>> {
             }
             durations.push(if r.is_ok() { out.duration } else { f64::NAN });
             first_cpu.push(c);
+            plans.push(serde_json::json!({
+                "cpu_us": c,
+                "work": out.work,
+                "speed_correction": out.speed_correction,
+                "limit_correction": out.limit_correction,
+                "torque_correction": out.torque_correction,
+                "time_scaling": out.time_scaling,
+                "warp_segments": out.time_warp.segments.len(),
+                "ok": r.is_ok(),
+            }));
             let reason = match &r {
                 Err(e) => Some(e.to_string()),
                 Ok(()) => out.fallback_reason.clone(),
@@ -157,6 +171,9 @@ fn main() -> Result<(), Box<dyn std::error::Error>> {
     }
     if let Ok(path) = std::env::var("TOMP_LATENCY_DURATIONS") {
         std::fs::write(&path, serde_json::to_string(&durations)?)?;
+    }
+    if let Ok(path) = std::env::var("TOMP_LATENCY_PLANS") {
+        std::fs::write(&path, serde_json::to_string(&plans)?)?;
     }
     if let Ok(path) = std::env::var("TOMP_LATENCY_TIMES") {
         std::fs::write(&path, serde_json::to_string(&first_cpu)?)?;

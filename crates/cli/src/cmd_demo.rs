@@ -15,7 +15,7 @@ use tomp_pipeline::eval::{self as peval, Eval, EvalOptions, evaluate};
 use tomp_pipeline::generation::{plan_generation, run_generation};
 use tomp_pipeline::scenario;
 use tomp_pipeline::sweep::{Entry, Sweep};
-use tomp_pipeline::{HyperparameterChoice, TrainSettings, train_dataset};
+use tomp_pipeline::{HyperparameterChoice, TargetLimits, TrainSettings, train_dataset};
 use tomp_planner::Planner;
 
 const ROBOT: &str = include_str!("../../../fixtures/robots/irb1100_4_058.urdf");
@@ -436,6 +436,10 @@ pub fn run(a: &DemoArgs) -> Result<()> {
         .count();
     let mut settings = TrainSettings {
         num_inducing: n.min(8500),
+        targets: TargetLimits::Correct {
+            goal: 1.0,
+            passes: 4,
+        },
         ..TrainSettings::default()
     };
     if let HyperparameterChoice::Optimize {

@@ -4,7 +4,8 @@ use crate::progress::Reporter;
 use anyhow::{Context, Result};
 use std::path::PathBuf;
 use tomp_pipeline::{
-    HyperparameterChoice, OutputCompression, TrainReport, TrainSettings, train_dataset,
+    HyperparameterChoice, OutputCompression, TargetLimits, TrainReport, TrainSettings,
+    train_dataset,
 };
 
 /// `tomp train`.
@@ -52,6 +53,15 @@ pub struct TrainArgs {
     /// Fit the GP on all DMP weights (no principal-component compression).
     #[arg(long)]
     pub no_compression: bool,
+    /// Bring every encoded training motion within the joint and speed limits and toward this
+    /// peak torque utilisation (1: the URDF's effort limits) at its own duration, by the
+    /// planner's corrections, before the final GP fit (the encodings overshoot the limits the
+    /// optimal motions ride; see EXPERIMENTS.md). Off when not given.
+    #[arg(long, value_name = "GOAL")]
+    pub correct_targets: Option<f64>,
+    /// Torque corrections per training motion at most, with `--correct-targets`.
+    #[arg(long, default_value_t = 4)]
+    pub target_passes: usize,
     /// No progress bar or progress lines.
     #[arg(long)]
     pub quiet: bool,
@@ -71,6 +81,13 @@ impl TrainArgs {
                     tolerance: self.compression_tolerance,
                     max_components: self.components,
                 }
+            },
+            targets: match self.correct_targets {
+                Some(goal) => TargetLimits::Correct {
+                    goal,
+                    passes: self.target_passes,
+                },
+                None => TargetLimits::Off,
             },
             ..TrainSettings::default()
         };
@@ -128,6 +145,31 @@ pub fn print_report(r: &TrainReport) {
             c.rms_error,
             c.max_error,
             c.max_weight_error
+        );
+    }
+    if let Some(t) = &r.targets {
+        eprintln!(
+            "targets toward {:.3} torque: {} corrected, {} failed; over before {} / after {}; \
+             peak torque median / p95 / max {:.3} / {:.3} / {:.3} -> {:.3} / {:.3} / {:.3}, \
+             speed {:.4} / {:.4} / {:.4} -> {:.4} / {:.4} / {:.4} ({:.1} s)",
+            t.goal,
+            t.corrected,
+            t.failed,
+            t.over_before,
+            t.over_after,
+            t.torque_before.median,
+            t.torque_before.p95,
+            t.torque_before.max,
+            t.torque_after.median,
+            t.torque_after.p95,
+            t.torque_after.max,
+            t.speed_before.median,
+            t.speed_before.p95,
+            t.speed_before.max,
+            t.speed_after.median,
+            t.speed_after.p95,
+            t.speed_after.max,
+            t.seconds
         );
     }
     eprintln!(
