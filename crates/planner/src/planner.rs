@@ -850,7 +850,7 @@ impl Planner {
         // Slowing down lowers the inertial torque as 1/f^2 (not the gravity part, and a sample
         // may move closer to a peak): the step is the square root of the excess (the whole
         // excess being inertial), at least 0.2 %, and both checks must pass at the new factor.
-        let mut fine = self.between_samples_check(s);
+        let mut fine = self.between_samples_first(s, &out.trajectory.tau, allowed);
         for _ in 0..BETWEEN_RAISES {
             let over = peak.max(fine.peak) / allowed;
             let fast = vpeak.max(fine.vpeak);
