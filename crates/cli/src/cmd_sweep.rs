@@ -62,6 +62,13 @@ pub struct SweepArgs {
     /// At most this many principal components per model (as `tomp train --components`).
     #[arg(long)]
     pub components: Option<usize>,
+    /// Correct every model's training targets toward this torque utilisation first (as `tomp
+    /// train --correct-targets`; give the full model's).
+    #[arg(long, value_name = "GOAL")]
+    pub correct_targets: Option<f64>,
+    /// Torque corrections per training motion at most, with `--correct-targets`.
+    #[arg(long, default_value_t = 4)]
+    pub target_passes: usize,
     /// No progress bar.
     #[arg(long)]
     pub quiet: bool,
@@ -85,6 +92,13 @@ pub fn run(a: &SweepArgs) -> Result<()> {
         hyper_inducing: a.hyper_inducing,
         basis: a.basis,
         components: a.components,
+        targets: match a.correct_targets {
+            Some(goal) => tomp_pipeline::TargetLimits::Correct {
+                goal,
+                passes: a.target_passes,
+            },
+            None => tomp_pipeline::TargetLimits::Off,
+        },
     };
     let sweep = sweep(&l, &cfg, &Reporter::new(a.quiet))?;
     println!(

@@ -60,6 +60,8 @@ pub struct SweepConfig {
     /// At most this many principal components of the weights (None: the tolerance decides);
     /// use the full model's.
     pub components: Option<usize>,
+    /// Whether each model's targets are corrected before its GP fit; use the full model's.
+    pub targets: crate::TargetLimits,
 }
 
 /// One trained and evaluated model of the sweep.
@@ -112,6 +114,7 @@ fn method_of(s: &str) -> Result<Method> {
 fn settings_for(n: usize, a: &SweepConfig, fixed: Option<&Hyperparameters>) -> TrainSettings {
     let mut s = TrainSettings {
         num_inducing: a.inducing.min(n),
+        targets: a.targets,
         ..TrainSettings::default()
     };
     if let Some(m) = a.basis {
