@@ -4,9 +4,18 @@ use crate::progress::Reporter;
 use anyhow::{Context, Result};
 use std::path::PathBuf;
 use tomp_pipeline::{
-    HyperparameterChoice, OutputCompression, TargetLimits, TrainReport, TrainSettings,
-    train_dataset,
+    CompressionMetric, HyperparameterChoice, OutputCompression, TargetLimits, TrainReport,
+    TrainSettings, train_dataset,
 };
+
+/// `--compression-metric`.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, clap::ValueEnum)]
+pub enum MetricArg {
+    /// The standardised weights.
+    Weights,
+    /// Each joint's decoded acceleration.
+    Acceleration,
+}
 
 /// `tomp train`.
 #[derive(clap::Args, Debug, Clone)]
@@ -53,6 +62,11 @@ pub struct TrainArgs {
     /// Fit the GP on all DMP weights (no principal-component compression).
     #[arg(long)]
     pub no_compression: bool,
+    /// What the principal components are measured in: the standardised weights, or the decoded
+    /// acceleration of each joint (keeps what the torque depends on; on the UR5e cell with 100
+    /// components 1.75 % mean sub-optimality against 2.03 %, EXPERIMENTS.md).
+    #[arg(long, value_enum, default_value_t = MetricArg::Weights)]
+    pub compression_metric: MetricArg,
     /// Bring every encoded training motion within the joint and speed limits and toward this
     /// peak torque utilisation (1: the URDF's effort limits) at its own duration, by the
     /// planner's corrections, before the final GP fit (the encodings overshoot the limits the
@@ -81,6 +95,10 @@ impl TrainArgs {
                     tolerance: self.compression_tolerance,
                     max_components: self.components,
                 }
+            },
+            compression_metric: match self.compression_metric {
+                MetricArg::Weights => CompressionMetric::Weights,
+                MetricArg::Acceleration => CompressionMetric::Acceleration,
             },
             targets: match self.correct_targets {
                 Some(goal) => TargetLimits::Correct {
@@ -136,11 +154,12 @@ pub fn print_report(r: &TrainReport) {
     );
     if let Some(c) = &r.compression {
         eprintln!(
-            "weight compression: k = {} of {} principal components (tolerance {:.1e}), explained variance {:.8}, \
+            "weight compression: k = {} of {} principal components (tolerance {:.1e}, in the {:?} metric), explained variance {:.8}, \
              training reconstruction RMS {:.2e} / max {:.2e} weight std, max weight error {:.2e}",
             c.components,
             c.outputs,
             c.tolerance,
+            c.metric,
             c.explained_variance,
             c.rms_error,
             c.max_error,

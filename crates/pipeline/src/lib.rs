@@ -78,6 +78,7 @@ mod error;
 pub mod eval;
 pub mod generate;
 pub mod generation;
+mod metric;
 pub mod npy;
 pub mod progress;
 pub mod ruckig;
@@ -88,6 +89,7 @@ mod train;
 mod train_dir;
 
 pub use error::{PipelineError, Result};
+pub use metric::CompressionMetric;
 pub use progress::{Progress, Silent};
 pub use targets::{TargetLimits, TargetReport};
 pub use train::{

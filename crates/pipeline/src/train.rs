@@ -3,6 +3,7 @@
 
 use crate::dataset::{Dataset, Record};
 use crate::error::PipelineError;
+use crate::metric::CompressionMetric;
 use crate::targets::{TargetLimits, TargetReport};
 use rayon::prelude::*;
 use serde::{Deserialize, Serialize};
@@ -90,6 +91,9 @@ pub struct CompressionReport {
     pub max_error: f64,
     /// Largest reconstruction error of one training weight in weight units (see dmp3).
     pub max_weight_error: f64,
+    /// What the components were measured in (the errors above are in the weights either way).
+    #[serde(default)]
+    pub metric: CompressionMetric,
 }
 
 /// Principal components of the `n x p` row-major training weights `w` (see
@@ -123,10 +127,30 @@ fn compress(
     tolerance: f64,
     max_components: Option<usize>,
 ) -> Result<(OutputBasis, Vec<f64>, CompressionReport), PipelineError> {
+    compress_in(w, p, tolerance, max_components, None)
+}
+
+/// [`compress`] with the components measured in the metric of the one-joint acceleration Gram
+/// matrix `h` ([`crate::metric`]; `None`: the standardised weights).
+fn compress_in(
+    w: &[f64],
+    p: usize,
+    tolerance: f64,
+    max_components: Option<usize>,
+    h: Option<&nalgebra::DMatrix<f64>>,
+) -> Result<(OutputBasis, Vec<f64>, CompressionReport), PipelineError> {
     use nalgebra::{DMatrix, SymmetricEigen};
     let n = w.len() / p;
     let sc = Standardizer::fit(w, p);
-    let z = DMatrix::from_fn(n, p, |i, j| (w[i * p + j] - sc.mean[j]) / sc.scale[j]);
+    let z0 = DMatrix::from_fn(n, p, |i, j| (w[i * p + j] - sc.mean[j]) / sc.scale[j]);
+    let l = h
+        .map(|h| crate::metric::acceleration_transform(h, &sc.scale))
+        .transpose()?;
+    // The rows z' = L z of the metric's coordinates.
+    let z = match &l {
+        Some(l) => &z0 * l.transpose(),
+        None => z0.clone(),
+    };
     let cov = z.tr_mul(&z) / n as f64;
     let eig = SymmetricEigen::new(cov);
     let mut order: Vec<usize> = (0..p).collect();
@@ -157,6 +181,17 @@ fn compress(
         v.set_column(c, &eig.eigenvectors.column(col));
     }
     let scores = &z * &v; // n x k
+    // Back to standardised weights: z ~= scores (L^-1 V)^T (L is triangular with a positive
+    // diagonal, so invertible).
+    let v = match &l {
+        Some(l) => {
+            l.clone().try_inverse().ok_or_else(|| {
+                PipelineError::Training("the acceleration metric is singular".into())
+            })? * &v
+        }
+        None => v,
+    };
+    let z = z0;
     let recon = &scores * v.transpose(); // n x p
     let (mut ss, mut max, mut maxw) = (0.0f64, 0.0f64, 0.0f64);
     for j in 0..p {
@@ -188,6 +223,11 @@ fn compress(
         rms_error: (ss / (n * p) as f64).sqrt(),
         max_error: max,
         max_weight_error: maxw,
+        metric: if l.is_some() {
+            CompressionMetric::Acceleration
+        } else {
+            CompressionMetric::Weights
+        },
     };
     let basis = OutputBasis {
         outputs: p,
@@ -226,6 +266,10 @@ pub struct TrainSettings {
     /// fit. Default [`TargetLimits::Off`].
     #[serde(default)]
     pub targets: TargetLimits,
+    /// What the principal components of the weight compression are measured in. Default
+    /// [`CompressionMetric::Weights`].
+    #[serde(default)]
+    pub compression_metric: CompressionMetric,
 }
 
 impl Default for TrainSettings {
@@ -249,6 +293,7 @@ impl Default for TrainSettings {
             jitter: 1e-6,
             compression: OutputCompression::default(),
             targets: TargetLimits::default(),
+            compression_metric: CompressionMetric::default(),
         }
     }
 }
@@ -534,7 +579,21 @@ fn fit_outputs(
             for y in ys.chunks_exact(dout) {
                 w.extend_from_slice(&y[..nw]);
             }
-            let (basis, scores, rep) = compress(&w, nw, tolerance, max_components)?;
+            let h = match settings.compression_metric {
+                CompressionMetric::Weights => None,
+                CompressionMetric::Acceleration => {
+                    let mut t: Vec<f64> = ys.chunks_exact(dout).map(|y| y[nw]).collect();
+                    t.sort_by(f64::total_cmp);
+                    // A quarter of the control period: the response between the samples too.
+                    let dt = settings.dt / 4.0;
+                    Some(crate::metric::acceleration_gram(
+                        settings.dmp,
+                        t[t.len() / 2],
+                        dt,
+                    )?)
+                }
+            };
+            let (basis, scores, rep) = compress_in(&w, nw, tolerance, max_components, h.as_ref())?;
             let k = basis.components;
             let mut out = Vec::with_capacity(n * (k + 1));
             for (i, y) in ys.chunks_exact(dout).enumerate() {

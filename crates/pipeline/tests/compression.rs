@@ -233,3 +233,61 @@ fn a_version_1_model_file_is_refused_with_a_version_error() {
     );
     assert!(e.to_string().contains("old.tomp") && e.to_string().contains("retrain"));
 }
+
+/// Max |qdd| difference (rad/s^2) between two models' decoded predictions at `x`.
+fn acceleration_gap(a: &TrainedModel, b: &TrainedModel, x: &[f64]) -> f64 {
+    let dmp = tomp_dmp3::Dmp::new(a.dmp).unwrap();
+    let opts = tomp_dmp3::DecodeOptions {
+        dt: a.dt,
+        tau: 1.0,
+        tail: 0.0,
+    };
+    let decode = |m: &TrainedModel| {
+        let mut y = m.predict_mean(x).unwrap();
+        // The same duration for both, so that the samples line up.
+        *y.last_mut().unwrap() = a.predict_mean(x).unwrap()[180];
+        let p = tomp_dmp3::Primitive::from_output_vector(&y, 30, &x[..6], &x[6..12]).unwrap();
+        dmp.decode(&p, &opts).unwrap().qdd
+    };
+    let (qa, qb) = (decode(a), decode(b));
+    qa.iter()
+        .zip(&qb)
+        .fold(0.0f64, |m, (u, v)| m.max((u - v).abs()))
+}
+
+#[test]
+fn components_in_the_acceleration_metric_keep_the_acceleration_closer() {
+    use tomp_pipeline::CompressionMetric;
+    // The same few components, chosen in the standardised weights or in the decoded
+    // acceleration; both against the uncompressed model, at the test queries.
+    let s = |metric| TrainSettings {
+        compression: OutputCompression::Pca {
+            tolerance: 0.0,
+            max_components: Some(12),
+        },
+        compression_metric: metric,
+        ..settings()
+    };
+    let ds = dataset(6, 1);
+    let fit = |metric| train(&ds, RobotSpec::from_urdf(IRB), "test", &s(metric)).unwrap();
+    let (full, _) = train_with(OutputCompression::None);
+    let (w, rw) = fit(CompressionMetric::Weights);
+    let (a, ra) = fit(CompressionMetric::Acceleration);
+    assert_eq!(rw.compression.unwrap().metric, CompressionMetric::Weights);
+    let ca = ra.compression.unwrap();
+    assert_eq!(
+        (ca.metric, ca.components),
+        (CompressionMetric::Acceleration, 12)
+    );
+    let (mut ew, mut ea) = (0.0f64, 0.0f64);
+    for q in queries(30, 4) {
+        ew += acceleration_gap(&full, &w, &q.query()).powi(2);
+        ea += acceleration_gap(&full, &a, &q.query()).powi(2);
+    }
+    let (ew, ea) = ((ew / 30.0).sqrt(), (ea / 30.0).sqrt());
+    // Measured: 0.0025 against 0.0001 rad/s^2 (RMS over the queries of the largest error).
+    assert!(
+        ea * 5.0 < ew,
+        "acceleration metric {ea} not well below weights {ew}"
+    );
+}
