@@ -15,15 +15,19 @@ T=${TOMP:-target/release/tomp}
 $T generate --scenario $S --out "$OUT/ds"
 # The IRB 1100's model size (M = 40 for the fine transcription, m = 4,250, k = 100): the UR5e
 # cell has 2/3 of its queries and the same input dimension.
-M="--basis 40 --inducing 4250 --components 100"
+# Session 11: the encodings brought within the limits first (--correct-targets 1.0) and the
+# components chosen in each joint's decoded acceleration (--compression-metric acceleration): 2.02 ->
+# 1.76 % mean sub-optimality at the same GP size. The committed ur5e.json has Fig. 2 from session 7's
+# sweep (models without either); the rest is session 11's.
+M="--basis 40 --inducing 4250 --components 100 --correct-targets 1.0 --compression-metric acceleration"
 [ -f "$OUT/ur5e.tomp" ] || $T train --dataset "$OUT/ds" $M --out "$OUT/ur5e.tomp"
 # What limits the ground-truth motions, joint by joint (torque, speed), on 1,000 of them.
 target/release/examples/utilisation "$OUT/ur5e.tomp" "$OUT/ds" 1000 > "$OUT/utilisation.json"
 # Fig. 2: MI, entropy and random subsets of the 4 x 4 x 4 grids (64 poses per box) against the
 # full enumeration; the same encoding and model size as the full model.
 $T sweep --scenario $S --dataset "$OUT/ds" --reference "$OUT/ref.json" --test-queries 2025 \
-  --counts 8,12,16,24,32,40,48,56 --full-model "$OUT/ur5e.tomp" --basis 40 --components 100 \
-  --inducing 4250 --hyper-from "$OUT/ur5e.report.json" --out "$OUT/sweep.json"
+  --counts 8,12,16,24,32,40,48,56 --full-model "$OUT/ur5e.tomp" $M \
+  --hyper-from "$OUT/ur5e.report.json" --out "$OUT/sweep.json"
 # Table 1, tuned Ruckig (Fig. 4, 5), warm start, outside-the-box queries.
 $T eval --scenario $S --model "$OUT/ur5e.tomp" --test-queries 2025 --reference "$OUT/ref.json" \
   --ruckig --warm-start 100 --outside 100 --sweep "$OUT/sweep.json" --json "$OUT/eval.json"
@@ -32,7 +36,7 @@ $T eval --scenario $S --model "$OUT/ur5e.tomp" --test-queries 200 --reference "$
   --topp --json "$OUT/eval_topp.json"
 python3 tools/merge_eval.py "$OUT/eval.json" --topp "$OUT/eval_topp.json" \
   --attach utilisation="$OUT/utilisation.json" \
-  --set 'ground_truth={"transcription": "fine", "intervals": 80, "jerk_penalty": 1e-08, "session": 7, "dmp_basis": 40, "inducing": 4250, "components": 100, "slowdown_ramp_s": 0.05}' \
+  --set 'ground_truth={"transcription": "fine", "intervals": 80, "jerk_penalty": 1e-08, "session": 11, "dmp_basis": 40, "inducing": 4250, "components": 100, "slowdown_ramp_s": 0.05, "corrected_targets": 1.0, "compression_metric": "acceleration"}' \
   --out "$OUT/ur5e.json"
 $T plots --eval "$OUT/ur5e.json" --out "$OUT/plots"
 python3 tools/experiments_tables.py "$OUT/ur5e.json"

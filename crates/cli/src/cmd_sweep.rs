@@ -69,6 +69,10 @@ pub struct SweepArgs {
     /// Torque corrections per training motion at most, with `--correct-targets`.
     #[arg(long, default_value_t = 4)]
     pub target_passes: usize,
+    /// What every model's weight compression is measured in (as `tomp train
+    /// --compression-metric`; give the full model's).
+    #[arg(long, value_enum, default_value_t = crate::cmd_train::MetricArg::Weights)]
+    pub compression_metric: crate::cmd_train::MetricArg,
     /// No progress bar.
     #[arg(long)]
     pub quiet: bool,
@@ -99,6 +103,7 @@ pub fn run(a: &SweepArgs) -> Result<()> {
             },
             None => tomp_pipeline::TargetLimits::Off,
         },
+        compression_metric: a.compression_metric.into(),
     };
     let sweep = sweep(&l, &cfg, &Reporter::new(a.quiet))?;
     println!(

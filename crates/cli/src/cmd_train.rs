@@ -17,6 +17,15 @@ pub enum MetricArg {
     Acceleration,
 }
 
+impl From<MetricArg> for CompressionMetric {
+    fn from(m: MetricArg) -> Self {
+        match m {
+            MetricArg::Weights => CompressionMetric::Weights,
+            MetricArg::Acceleration => CompressionMetric::Acceleration,
+        }
+    }
+}
+
 /// `tomp train`.
 #[derive(clap::Args, Debug, Clone)]
 pub struct TrainArgs {
@@ -96,10 +105,7 @@ impl TrainArgs {
                     max_components: self.components,
                 }
             },
-            compression_metric: match self.compression_metric {
-                MetricArg::Weights => CompressionMetric::Weights,
-                MetricArg::Acceleration => CompressionMetric::Acceleration,
-            },
+            compression_metric: self.compression_metric.into(),
             targets: match self.correct_targets {
                 Some(goal) => TargetLimits::Correct {
                     goal,

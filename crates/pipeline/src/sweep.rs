@@ -62,6 +62,8 @@ pub struct SweepConfig {
     pub components: Option<usize>,
     /// Whether each model's targets are corrected before its GP fit; use the full model's.
     pub targets: crate::TargetLimits,
+    /// What each model's weight compression is measured in; use the full model's.
+    pub compression_metric: crate::CompressionMetric,
 }
 
 /// One trained and evaluated model of the sweep.
@@ -115,6 +117,7 @@ fn settings_for(n: usize, a: &SweepConfig, fixed: Option<&Hyperparameters>) -> T
     let mut s = TrainSettings {
         num_inducing: a.inducing.min(n),
         targets: a.targets,
+        compression_metric: a.compression_metric,
         ..TrainSettings::default()
     };
     if let Some(m) = a.basis {
