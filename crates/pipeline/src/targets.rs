@@ -4,8 +4,8 @@
 //!
 //! An optimal motion rides its torque and speed limits, and its DMP³ encoding by a few bases per
 //! joint overshoots them where the optimal acceleration jumps: on the IRB 1100's fine ground
-//! truth (M = 40) the encoded motions' torque peaks are 1.049 of the limits (median; 0.971 before
-//! encoding, the solver's 3 % backoff). A GP trained on them predicts motions over the limits,
+//! truth (M = 40) the encoded motions' torque peaks are 1.030 of the limits (median of 36,864;
+//! p95 1.066; 0.971 before encoding, the solver's 3 % backoff). A GP trained on them predicts motions over the limits,
 //! and every plan pays for correcting them. The corrected targets keep the optimal durations, the
 //! start and goal, and the end state; only the path between changes, by the smallest weight
 //! change the linearised torque bounds allow (the planner's acceleration metric).

@@ -59,7 +59,10 @@ impl RobotSpec {
 /// \(V_k\) of their covariance, the GP learns the scores \(s = V_k^\top z\) and
 /// \(w_j = \bar w_j + \sigma_j (V_k s)_j\) maps back. The GP mean is linear in its training
 /// outputs, so this equals the projection \(\bar w + \sigma \odot V_k V_k^\top z\) of the
-/// uncompressed prediction (exactly, up to rounding, with one shared kernel).
+/// uncompressed prediction (exactly, up to rounding, with one shared kernel). With the
+/// acceleration metric (`tomp_pipeline::CompressionMetric::Acceleration`) the components are those
+/// of \(L z\) for a block-diagonal \(L\) and the rows hold \(\sigma \odot L^{-1} V_k\): the same
+/// linear map from scores to weights, an oblique projection.
 #[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
 pub struct OutputBasis {
     /// Number of weight outputs p (dof M).
@@ -71,8 +74,8 @@ pub struct OutputBasis {
     /// Component rows already multiplied by the weights' standard deviations,
     /// `rows[c * p + j]` = \(\sigma_j V_{jc}\), k x p (weight units per unit score).
     pub rows: Vec<f64>,
-    /// Variance of each kept score (eigenvalues of the standardised covariance, descending),
-    /// length k (dimensionless).
+    /// Variance of each kept score (eigenvalues of the standardised covariance, or of the
+    /// metric's, descending), length k (dimensionless).
     pub variances: Vec<f64>,
 }
 

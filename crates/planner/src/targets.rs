@@ -3,11 +3,12 @@
 //!
 //! An optimal motion rides its torque and speed limits; its encoding by a few Gaussian bases per
 //! joint does not follow the bang-bang acceleration exactly, and its torque peaks land above the
-//! limits (the IRB 1100's fine ground truth: 0.971 of the limits before, 1.049 median after
-//! encoding with M = 40). A GP trained on such targets predicts motions over the limits, which
-//! every plan then corrects at run time. Correcting the targets once, offline, with the same
-//! linearised torque bounds and weight change ([`Planner::correct_target`]), leaves the GP to
-//! learn motions of the optimal duration that are within the limits.
+//! limits (the IRB 1100's fine ground truth: 0.971 of the limits before, 1.030 median and 1.066
+//! p95 after encoding with M = 40, all 36,864 records over). A GP trained on such targets
+//! predicts motions over the limits, which every plan then corrects at run time. Correcting the
+//! targets once, offline, with the same linearised torque bounds and weight change
+//! ([`Planner::correct_target`]), leaves the GP to learn motions of the optimal duration that are
+//! within the limits.
 
 use crate::error::PlanError;
 use crate::io::PlanOutput;
