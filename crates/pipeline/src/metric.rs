@@ -11,7 +11,11 @@
 //! standardisation makes every weight count alike). The components are then those of
 //! `z' = L z` with `L` block-diagonal, `L_j = G_j^T`, `G_j G_j^T = D_j H D_j / (tr / M)`, and the
 //! basis maps back through `L^-1`. `R` is taken at the median training duration: the response
-//! in normalised time changes little with the duration (the gains scale with it).
+//! in normalised time changes little with the duration (the gains scale with it). The PCA
+//! tolerance then applies in these coordinates, whose spectrum falls faster: on the demo's
+//! dataset it keeps 64 components instead of 95, and the demo plans worse with them (0.80 %
+//! against 0.73 % mean sub-optimality); give the number of components (`max_components`) when
+//! comparing the two metrics.
 
 use crate::error::PipelineError;
 use nalgebra::DMatrix;
