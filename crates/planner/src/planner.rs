@@ -570,9 +570,10 @@ impl Planner {
     /// warp around the offending samples, re-decoded and checked with full RNEA, three passes at
     /// most; [`PlanSettings::slowdown_ramp`]), then if still needed the smallest uniform time
     /// scaling from the exact torque split, re-decode at that scaling and full RNEA again -> the check between
-    /// the samples at [`PlanSettings::check_rate_hz`] (raising the scaling if a peak shows up
-    /// there; each raised factor is probed around the last peak first and checked whole once the
-    /// probe passes) -> position-limit and end-state checks. [`PlanOutput::work`] records what
+    /// the samples at [`PlanSettings::check_rate_hz`] (probed around the sample torque peak
+    /// first; raising the scaling if a peak shows up there; each raised factor is probed around
+    /// the last peak first and checked whole once the probe passes) -> position-limit and
+    /// end-state checks. [`PlanOutput::work`] records what
     /// the plan took. Before all that, a request whose start is
     /// its goal is one sample at rest, and joints whose start is their goal are held still
     /// ([`PlanSettings::hold_still_joints`]); after it, a refused or untrusted learned plan is
