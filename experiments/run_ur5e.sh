@@ -17,8 +17,7 @@ $T generate --scenario $S --out "$OUT/ds"
 # cell has 2/3 of its queries and the same input dimension.
 # Session 11: the encodings brought within the limits first (--correct-targets 1.0) and the
 # components chosen in each joint's decoded acceleration (--compression-metric acceleration): 2.02 ->
-# 1.76 % mean sub-optimality at the same GP size. The committed ur5e.json has Fig. 2 from session 7's
-# sweep (models without either); the rest is session 11's.
+# 1.76 % mean sub-optimality at the same GP size (the committed ur5e.json, Fig. 2 included).
 M="--basis 40 --inducing 4250 --components 100 --correct-targets 1.0 --compression-metric acceleration"
 [ -f "$OUT/ur5e.tomp" ] || $T train --dataset "$OUT/ds" $M --out "$OUT/ur5e.tomp"
 # What limits the ground-truth motions, joint by joint (torque, speed), on 1,000 of them.
