@@ -415,7 +415,7 @@ pub struct TrainReport {
     pub encode_seconds: f64,
     /// Seconds spent choosing hyperparameters (wall; 0 when fixed).
     pub hyper_seconds: f64,
-    /// Seconds spent in the GP fit (wall).
+    /// Seconds spent in the GP fit (wall; both fits with [`TargetLimits::Correct`]).
     pub fit_seconds: f64,
     /// Hyperparameters used (standardised space).
     pub hyperparameters: Hyperparameters,
