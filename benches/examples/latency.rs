@@ -19,6 +19,15 @@
 //! repetition (JSON array, `null` for an error), to compare two builds plan by plan;
 //! `TOMP_LATENCY_TIMES=FILE` their thread CPU, `TOMP_LATENCY_PLANS=FILE` what each did (thread
 //! CPU, [`tomp_planner::PlanWork`], corrections, time scaling, warp segments).
+//!
+//! A shared machine has phases in which every plan is slower (on the 2-core KVM machine of
+//! BENCHMARKS.md, streaks of neighbouring queries 1.3x slower). With `TOMP_LATENCY_GAUGE=Q`
+//! query `Q` is planned again after every call, as a gauge of the machine's speed at that moment
+//! (not counted in the statistics): the report adds the gauge's distribution relative to its
+//! 5th percentile (the machine's fast phase) and the learned plans' times divided by that
+//! relative gauge (the median over the 17 gauges around each call): what the same round would
+//! have measured in the fast phase. The raw times stay the measurement; the normalised ones say
+//! how much of a tail is the machine's.
 
 use std::time::Instant;
 use tomp_planner::clock::thread_cpu_time;
@@ -89,8 +98,21 @@ fn main() -> Result<(), Box<dyn std::error::Error>> {
             x[2 * d],
         ));
     }
+    let gauge: Option<usize> = std::env::var("TOMP_LATENCY_GAUGE")
+        .ok()
+        .map(|v| v.parse())
+        .transpose()?;
+    if let Some(g) = gauge
+        && g >= inputs.len()
+    {
+        return Err(format!("TOMP_LATENCY_GAUGE={g}: only {} queries", inputs.len()).into());
+    }
     let mut scratch = planner.scratch();
     let mut out = planner.output();
+    // Thread CPU of the gauge plan after each call, and the index of each learned call's gauge.
+    let mut gauges: Vec<f64> = Vec::new();
+    let (mut gauge_scratch, mut gauge_out) = (planner.scratch(), planner.output());
+    let mut learned_at: Vec<usize> = Vec::new();
     let (mut cpu, mut wall) = (Vec::new(), Vec::new());
     // Thread CPU of the learned plans alone, and of the optimal fallback's.
     let (mut learned_cpu, mut fallback_cpu) = (Vec::new(), Vec::new());
@@ -121,9 +143,16 @@ fn main() -> Result<(), Box<dyn std::error::Error>> {
                 (Ok(()), Source::Optimal) => fallback_cpu.push(c),
                 (Ok(()), _) => {
                     learned_cpu.push(c);
+                    learned_at.push(gauges.len());
                     works.push((c, out.work));
                 }
                 _ => {}
+            }
+            if let Some(g) = gauge {
+                // Planned into its own buffers: the call's output is still read below.
+                let g0 = thread_cpu_time();
+                let _ = planner.plan_into(&inputs[g], &mut gauge_scratch, &mut gauge_out);
+                gauges.push((thread_cpu_time() - g0) * 1e6);
             }
             if rep > 0 {
                 continue;
@@ -178,7 +207,35 @@ fn main() -> Result<(), Box<dyn std::error::Error>> {
     if let Ok(path) = std::env::var("TOMP_LATENCY_TIMES") {
         std::fs::write(&path, serde_json::to_string(&first_cpu)?)?;
     }
-    for v in [&mut cpu, &mut wall, &mut learned_cpu, &mut fallback_cpu] {
+    // The learned calls divided by the machine's relative speed around them (see the docs).
+    let mut normalised: Vec<f64> = Vec::new();
+    let mut gauge_rel: Vec<f64> = Vec::new();
+    let mut fast_us = None;
+    if !gauges.is_empty() {
+        let mut sorted = gauges.clone();
+        sorted.sort_by(f64::total_cmp);
+        let fast = quantile(&sorted, 0.05);
+        fast_us = Some(fast);
+        let phase = |i: usize| {
+            let (lo, hi) = (i.saturating_sub(8), (i + 9).min(gauges.len()));
+            let mut w = gauges[lo..hi].to_vec();
+            w.sort_by(f64::total_cmp);
+            quantile(&w, 0.5) / fast
+        };
+        normalised = learned_cpu
+            .iter()
+            .zip(&learned_at)
+            .map(|(&c, &i)| c / phase(i))
+            .collect();
+        gauge_rel = sorted.iter().map(|g| g / fast).collect();
+    }
+    for v in [
+        &mut cpu,
+        &mut wall,
+        &mut learned_cpu,
+        &mut fallback_cpu,
+        &mut normalised,
+    ] {
         v.sort_by(f64::total_cmp);
     }
     calls.sort_by(|a, b| b.0.total_cmp(&a.0));
@@ -229,6 +286,16 @@ fn main() -> Result<(), Box<dyn std::error::Error>> {
         "wall_us": stats(&wall),
         "learned_cpu_us": stats(&learned_cpu),
         "fallback_cpu_us": stats(&fallback_cpu),
+        "gauge": gauge.filter(|_| !gauge_rel.is_empty()).map(|g| serde_json::json!({
+            "query": g,
+            "fast_us": fast_us,
+            "relative": {
+                "median": quantile(&gauge_rel, 0.5),
+                "p90": quantile(&gauge_rel, 0.9),
+                "max": gauge_rel[gauge_rel.len() - 1],
+            },
+            "learned_cpu_us_normalised": stats(&normalised),
+        })),
         "speed_correction": speed,
         "limit_correction": limit,
         "torque_correction": torque,
