@@ -26,8 +26,10 @@
 //! (not counted in the statistics): the report adds the gauge's distribution relative to its
 //! 5th percentile (the machine's fast phase) and the learned plans' times divided by that
 //! relative gauge (the median over the 17 gauges around each call): what the same round would
-//! have measured in the fast phase. The raw times stay the measurement; the normalised ones say
-//! how much of a tail is the machine's.
+//! have measured in the fast phase. A run in a slow phase from start to end has no fast phase
+//! to compare with: `TOMP_LATENCY_GAUGE_FAST=US` takes the gauge's fast time from an earlier run
+//! instead. The raw times stay the measurement; the normalised ones say how much of a tail is
+//! the machine's.
 
 use std::time::Instant;
 use tomp_planner::clock::thread_cpu_time;
@@ -214,7 +216,13 @@ fn main() -> Result<(), Box<dyn std::error::Error>> {
     if !gauges.is_empty() {
         let mut sorted = gauges.clone();
         sorted.sort_by(f64::total_cmp);
-        let fast = quantile(&sorted, 0.05);
+        let fast = match std::env::var("TOMP_LATENCY_GAUGE_FAST") {
+            Ok(v) => match v.parse::<f64>() {
+                Ok(f) if f > 0.0 && f.is_finite() => f,
+                _ => return Err(format!("TOMP_LATENCY_GAUGE_FAST={v}: not a time > 0").into()),
+            },
+            Err(_) => quantile(&sorted, 0.05),
+        };
         fast_us = Some(fast);
         let phase = |i: usize| {
             let (lo, hi) = (i.saturating_sub(8), (i + 9).min(gauges.len()));
