@@ -64,6 +64,8 @@ pub enum CorrectionMetric {
 pub struct LimitScratch {
     rows: Vec<f64>,
     rhs: Vec<f64>,
+    /// `L^-1 rhs` for the Cholesky factor `L` of the rows so far: one entry more per row.
+    fwd: Vec<f64>,
     active: Vec<(usize, usize)>,
     chol: Vec<f64>,
     w0: Vec<f64>,
@@ -114,6 +116,7 @@ impl LimitScratch {
         Self {
             rows: Vec::with_capacity(r * n_basis),
             rhs: Vec::with_capacity(r),
+            fwd: Vec::with_capacity(r),
             active: Vec::with_capacity(max_nodes),
             chol: Vec::with_capacity(r * (r + 1) / 2),
             w0: Vec::with_capacity(n_basis),
@@ -366,6 +369,7 @@ impl Dmp {
         let LimitScratch {
             rows,
             rhs,
+            fwd,
             active,
             chol,
             w0,
@@ -529,6 +533,7 @@ impl Dmp {
             // Cholesky factor of C C^T grows by one row per active node (O(nr m + nr^2) per node).
             rows.clear();
             rhs.clear();
+            fwd.clear();
             chol.clear();
             row_nodes.clear();
             grid0.clear();
@@ -552,6 +557,7 @@ impl Dmp {
                     break;
                 }
                 rhs.push(0.0);
+                forward_step(chol, rhs, fwd);
                 row_nodes.push((n, e, 1.0));
             }
             // With the kernel, `dw` holds `u` (the change in metric space, `G^T dw`) until the
@@ -585,7 +591,8 @@ impl Dmp {
                 taken[d * (n + 1)..(d + 1) * (n + 1)][near].fill(true);
                 row_nodes.push((k, d, c));
                 rhs.push(target - value(w0, k, d));
-                solve_factored(chol, rhs, z);
+                forward_step(chol, rhs, fwd);
+                solve_back(chol, fwd, z);
                 // dw = rows^T z, row by row (contiguous) in the order of a per-entry sum over
                 // the rows, starting from the neutral element of `f64::sum`.
                 dw.clear();
@@ -823,23 +830,31 @@ fn push_row(
     true
 }
 
-/// Solves `L L^T z = b` into `z` for the packed lower factor `l` of order `b.len()` (see
-/// [`push_row`]).
-fn solve_factored(l: &[f64], b: &[f64], z: &mut Vec<f64>) {
-    let n = b.len();
-    let row = |i: usize| &l[i * (i + 1) / 2..i * (i + 1) / 2 + i + 1];
+/// Appends the next entry of `y = L^-1 b` (`y` holds the first `y.len()`) for the packed lower
+/// factor `l` (see [`push_row`]) once its row and `b`'s entry are there: the earlier entries do
+/// not change when a row is added, so each solve of the correction forward-substitutes one row.
+fn forward_step(l: &[f64], b: &[f64], y: &mut Vec<f64>) {
+    let i = y.len();
+    let li = &l[i * (i + 1) / 2..i * (i + 1) / 2 + i + 1];
+    y.push((b[i] - dot(&li[..i], y)) / li[i]);
+}
+
+/// Solves `L^T z = y` into `z` for the packed lower factor `l` of order `y.len()`: with `y`
+/// from [`forward_step`], `z` solves `L L^T z = b`.
+fn solve_back(l: &[f64], y: &[f64], z: &mut Vec<f64>) {
+    let n = y.len();
+    assert!(l.len() >= n * (n + 1) / 2, "factor of order {n} too short");
     z.clear();
-    z.resize(n, 0.0);
-    for i in 0..n {
-        let li = row(i);
-        z[i] = (b[i] - dot(&li[..i], &z[..i])) / li[i];
-    }
+    z.extend_from_slice(y);
     for i in (0..n).rev() {
         let mut v = z[i];
-        for k in i + 1..n {
-            v -= row(k)[i] * z[k];
+        // Column i below the diagonal: entry i of row k sits at k (k + 1) / 2 + i.
+        let mut at = (i + 1) * (i + 2) / 2 + i;
+        for (k, &zk) in z.iter().enumerate().skip(i + 1) {
+            v -= l[at] * zk;
+            at += k + 1;
         }
-        z[i] = v / row(i)[i];
+        z[i] = v / l[i * (i + 1) / 2 + i];
     }
 }
 
@@ -916,8 +931,9 @@ fn back_subst_t(g: &[f64], m: usize, x: &mut [f64]) {
 /// \(\kappa_j \sum_r z_r \alpha_r K_{(k_r, d_r)}\) with \(K_{(k, d)} = R_{0,1} H^{-1} r^{(d)}(s_k)^T\).
 /// With \(K\) stored for every node and derivative, a pinned node costs `2 (n + 1)` multiply-adds
 /// per active row instead of a new grid evaluation over all `M` weights (`2 (n + 1) M`). Single
-/// precision (1.6 MB at n = 256): the scan only chooses the next node; the residuals and the
-/// weights are computed in double precision.
+/// precision (1.6 MB at n = 256), the grid change summed in single precision too (eight entries
+/// per AVX2 register): the scan only chooses the next node; the weights are computed in double
+/// precision (and the planner re-decodes and checks every corrected path).
 #[derive(Debug, Clone)]
 pub(crate) struct GridKernel {
     /// Column `3 k + d` holds `K_(k, d)`, `2 (n + 1)` entries in the grid's order.
@@ -965,39 +981,93 @@ impl GridKernel {
         kj: f64,
         grid: &mut [f64],
     ) {
+        #[cfg(target_arch = "x86_64")]
+        if std::arch::is_x86_feature_detected!("avx2") {
+            // SAFETY: the CPU has the feature the function is compiled for (checked above).
+            unsafe { self.combine_avx2(grid0, rows, z, kj, grid) };
+            return;
+        }
+        self.combine_body(grid0, rows, z, kj, grid);
+    }
+
+    #[cfg(target_arch = "x86_64")]
+    #[target_feature(enable = "avx2")]
+    unsafe fn combine_avx2(
+        &self,
+        grid0: &[f64],
+        rows: &[(usize, usize, f64)],
+        z: &[f64],
+        kj: f64,
+        grid: &mut [f64],
+    ) {
+        self.combine_body(grid0, rows, z, kj, grid);
+    }
+
+    /// [`GridKernel::combine`]: the change `sum_r c_r K_r` a block of [`COMBINE_BLOCK`] grid
+    /// entries at a time in single precision (the kernel's own; accumulators that stay in
+    /// registers, eight entries per AVX2 register), added to `grid0` in double precision.
+    #[inline(always)]
+    fn combine_body(
+        &self,
+        grid0: &[f64],
+        rows: &[(usize, usize, f64)],
+        z: &[f64],
+        kj: f64,
+        grid: &mut [f64],
+    ) {
         let len = self.len;
-        grid[..len].copy_from_slice(&grid0[..len]);
-        for (&(k, d, alpha), &zr) in rows.iter().zip(z) {
-            let c = kj * zr * alpha;
-            let col = &self.cols[(3 * k + d) * len..(3 * k + d + 1) * len];
-            axpy_f32(c, col, &mut grid[..len]);
+        let (grid0, grid) = (&grid0[..len], &mut grid[..len]);
+        // Each row's column offset and coefficient, computed once.
+        let mut terms = [(0usize, 0.0f32); COMBINE_ROWS];
+        let nr = rows.len().min(z.len());
+        if nr > COMBINE_ROWS {
+            grid.copy_from_slice(grid0);
+            for (&(k, d, alpha), &zr) in rows.iter().zip(z) {
+                let c = kj * zr * alpha;
+                let x = &self.cols[(3 * k + d) * len..(3 * k + d + 1) * len];
+                for (y, &xi) in grid.iter_mut().zip(x) {
+                    *y += c * f64::from(xi);
+                }
+            }
+            return;
+        }
+        for (t, (&(k, d, alpha), &zr)) in terms.iter_mut().zip(rows.iter().zip(z)) {
+            *t = ((3 * k + d) * len, (kj * zr * alpha) as f32);
+        }
+        let terms = &terms[..nr];
+        let full = len / COMBINE_BLOCK * COMBINE_BLOCK;
+        for i in (0..full).step_by(COMBINE_BLOCK) {
+            let mut acc = [0.0f32; COMBINE_BLOCK];
+            for &(off, c) in terms {
+                let x = &self.cols[off + i..off + i + COMBINE_BLOCK];
+                for (a, &xi) in acc.iter_mut().zip(x) {
+                    *a += c * xi;
+                }
+            }
+            for ((y, &y0), &a) in grid[i..i + COMBINE_BLOCK]
+                .iter_mut()
+                .zip(&grid0[i..i + COMBINE_BLOCK])
+                .zip(&acc)
+            {
+                *y = y0 + f64::from(a);
+            }
+        }
+        for i in full..len {
+            let mut a = 0.0f32;
+            for &(off, c) in terms {
+                a += c * self.cols[off + i];
+            }
+            grid[i] = grid0[i] + f64::from(a);
         }
     }
 }
 
-/// `y += a x` with `x` in single precision (vectorised by the compiler; AVX2 when available).
-fn axpy_f32(a: f64, x: &[f32], y: &mut [f64]) {
-    #[cfg(target_arch = "x86_64")]
-    if std::arch::is_x86_feature_detected!("avx2") {
-        // SAFETY: the CPU has the feature the function is compiled for (checked above).
-        unsafe { axpy_f32_avx2(a, x, y) };
-        return;
-    }
-    axpy_f32_body(a, x, y);
-}
+/// Rows [`GridKernel::combine`] takes in one sweep of the grid (three end rows and the active
+/// nodes; more take the row-by-row path).
+const COMBINE_ROWS: usize = 64;
 
-#[cfg(target_arch = "x86_64")]
-#[target_feature(enable = "avx2")]
-unsafe fn axpy_f32_avx2(a: f64, x: &[f32], y: &mut [f64]) {
-    axpy_f32_body(a, x, y);
-}
-
-#[inline(always)]
-fn axpy_f32_body(a: f64, x: &[f32], y: &mut [f64]) {
-    for (yi, &xi) in y.iter_mut().zip(x) {
-        *yi += a * f64::from(xi);
-    }
-}
+/// Grid entries per block of [`GridKernel::combine`] (eight AVX2 registers of accumulators).
+const COMBINE_BLOCK: usize = 64;
 
 /// `grid[2 k + d] = e0 r_free^{(d)}(s_k) + kj sum_a w_a r_a^{(d)}(s_k)` for d = 0, 1 at every grid
 /// node k (the position before adding the goal, the velocity before dividing by T); all zeros
@@ -1413,6 +1483,58 @@ mod tests {
         }
         grid_values(&resp, &w, e0, kj, false, &mut fast);
         assert!(fast.iter().all(|&v| v == 0.0));
+    }
+
+    /// The blocked single-precision change of `GridKernel::combine` equals the row-by-row sum
+    /// in double precision to single-precision rounding, for every entry (the blocks and the
+    /// entries after the last whole block) and for more rows than one sweep takes.
+    #[test]
+    fn combine_in_blocks_matches_the_row_by_row_sum() {
+        let dmp = Dmp::new(crate::Settings::default()).unwrap();
+        let resp = dmp.response_for(0.7).unwrap();
+        let n = resp.n;
+        let g = resp
+            .acc_metric
+            .get()
+            .expect("fixed codec builds its metric");
+        let kern = GridKernel::build(&resp, g);
+        let len = kern.len;
+        assert_ne!(
+            len % COMBINE_BLOCK,
+            0,
+            "the test needs a partial last block"
+        );
+        let kj = 0.8;
+        for nr in [5, COMBINE_ROWS + 6] {
+            let rows: Vec<(usize, usize, f64)> = (0..nr)
+                .map(|r| ((r * 37) % (n + 1), r % 3, 1.0 + 0.1 * r as f64))
+                .collect();
+            let z: Vec<f64> = (0..nr).map(|r| ((r as f64) * 1.7).sin()).collect();
+            let grid0: Vec<f64> = (0..len).map(|i| (i as f64 * 0.01).cos()).collect();
+            let mut fast = vec![0.0; len];
+            kern.combine(&grid0, &rows, &z, kj, &mut fast);
+            let mut sum = vec![0.0; len];
+            let mut size = vec![0.0f64; len];
+            for (&(k, d, alpha), &zr) in rows.iter().zip(&z) {
+                let col = &kern.cols[(3 * k + d) * len..(3 * k + d + 1) * len];
+                for i in 0..len {
+                    let t = kj * zr * alpha * f64::from(col[i]);
+                    sum[i] += t;
+                    size[i] += t.abs();
+                }
+            }
+            let top = size.iter().fold(0.0f64, |a, &b| a.max(b));
+            assert!(top > 0.0);
+            for i in 0..len {
+                let err = (fast[i] - (grid0[i] + sum[i])).abs();
+                assert!(
+                    err <= 1e-6 * top + 1e-15,
+                    "{nr} rows, entry {i}: {} against {} (terms up to {top})",
+                    fast[i],
+                    grid0[i] + sum[i]
+                );
+            }
+        }
     }
 
     /// The kernel's grid change equals the grid of the weight change it stands for:
