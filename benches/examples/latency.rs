@@ -21,7 +21,7 @@
 //! CPU, [`tomp_planner::PlanWork`], corrections, time scaling, warp segments).
 //!
 //! A shared machine has phases in which every plan is slower (on the 2-core KVM machine of
-//! BENCHMARKS.md, streaks of neighbouring queries 1.3x slower). With `TOMP_LATENCY_GAUGE=Q`
+//! BENCHMARKS.md, 1.3-2x slower for seconds at a time). With `TOMP_LATENCY_GAUGE=Q`
 //! query `Q` is planned again after every call, as a gauge of the machine's speed at that moment
 //! (not counted in the statistics): the report adds the gauge's distribution relative to its
 //! 5th percentile (the machine's fast phase) and the learned plans' times divided by that
