@@ -851,9 +851,13 @@ impl Planner {
         // Slowing down lowers the inertial torque as 1/f^2 (not the gravity part, and a sample
         // may move closer to a peak): the step is the square root of the excess (the whole
         // excess being inertial), at least 0.2 %, and both checks must pass at the new factor.
-        let mut fine = self.between_samples_first(s, &out.trajectory.tau, allowed);
+        // With `ToLimit` the states between the samples are held to its target as the samples
+        // are (a torque peak between two samples can be a few percent over them); `Prolong`'s
+        // goal is the allowed peak itself.
+        let cap = goal.min(allowed);
+        let mut fine = self.between_samples_first(s, &out.trajectory.tau, cap);
         for _ in 0..BETWEEN_RAISES {
-            let over = peak.max(fine.peak) / allowed;
+            let over = peak.max(fine.peak) / cap;
             let fast = vpeak.max(fine.vpeak);
             if over <= 1.0 && fast <= 1.0 {
                 break;
@@ -862,8 +866,8 @@ impl Planner {
                 break;
             }
             // A torque peak between the samples: the factor its own exact split asks for.
-            let need = (fine.peak > allowed && fine.peak >= peak)
-                .then(|| self.between_peak_need(s, &fine, allowed - BETWEEN_GUARD, s_max / scale))
+            let need = (fine.peak > cap && fine.peak >= peak)
+                .then(|| self.between_peak_need(s, &fine, cap - BETWEEN_GUARD, s_max / scale))
                 .flatten();
             let step = need
                 .unwrap_or(over.sqrt())
@@ -873,7 +877,7 @@ impl Planner {
             scale = (scale * step).min(s_max);
             self.decode(&out.primitive, scale, s)?;
             // A state still over near the last peak: no need to look further at this factor.
-            if let Some(b) = self.between_samples_probe(s, fine.interval, allowed) {
+            if let Some(b) = self.between_samples_probe(s, fine.interval, cap) {
                 fine = b;
                 continue;
             }

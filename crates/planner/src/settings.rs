@@ -62,7 +62,12 @@ pub struct PlanSettings {
     /// capped at `(1 - 2e-3) qd_max` by the smallest weight change that keeps the end state
     /// ([`tomp_dmp3::Dmp::keep_within`]); the distance is covered in the same time, so the speed
     /// rises elsewhere and the torque check that follows decides. Larger overshoots are left to
-    /// the time scaling. Default 0.15.
+    /// the time scaling. Default 0.5. Measured on the 2,025 test queries of each shipped model
+    /// (session 12; 0.15 before): 85 of the UR5e cell's plans and 25 of the 4.1 model's overshoot
+    /// by more than 15 % and were prolonged by it; corrected, the UR5e mean sub-optimality goes
+    /// from 1.739 to 1.344 % (q26 33.1 -> 3.9 %; 7 longer, q637 10.1 -> 26.6 %), the 4.1 model's
+    /// from 0.844 to 0.797 % (0.685 -> 0.687 % against IPOPT on the first 100); 0.4 and 1 give
+    /// the same plans; instructions +1.1 % (UR5e, first 300), the slowest plans unchanged.
     #[serde(default = "max_speed_correction")]
     pub max_speed_correction: f64,
     /// Largest relative torque excess over the time-scaling goal (`1 + torque_margin`, or
@@ -74,7 +79,13 @@ pub struct PlanSettings {
     /// checked with full RNEA; a change that does not lower the peak is undone). What is left is
     /// removed by the time scaling as before. A torque-limited time-optimal motion saturates one
     /// joint at a time, so a predicted spike on a joint with slack elsewhere costs a uniform
-    /// slow-down of the whole motion otherwise. Default 0.5.
+    /// slow-down of the whole motion otherwise. Default 1 (twice the goal). Measured on the
+    /// 2,025 test queries of each shipped model: 0.5 left 6 of the 4.1 model's plans and 5 of
+    /// the UR5e cell's to the slow-down (8-25 % sub-optimal, e.g. after a path correction that
+    /// left the torque 1.58x over); from 0.8 up the same plans: 4.1 mean sub-optimality 0.886 ->
+    /// 0.844 % (worst 25.3 -> 19.5 %), UR5e 1.747 -> 1.739 % (one of the five longer, 2.0 ->
+    /// 11.3 %), demo unchanged; the 11 plans take 3-5 M instructions instead of 2.7-3.6 M, the
+    /// slowest plans are not among them.
     #[serde(default = "max_torque_correction")]
     pub max_torque_correction: f64,
     /// The GP mean reads single-precision copies of its weights (f32 partial sums, f64
@@ -173,11 +184,11 @@ fn max_correction() -> f64 {
 }
 
 fn max_speed_correction() -> f64 {
-    0.15
+    0.5
 }
 
 fn max_torque_correction() -> f64 {
-    0.5
+    1.0
 }
 
 fn slowdown_ramp() -> f64 {
@@ -249,8 +260,8 @@ impl Default for PlanSettings {
             end_position_tolerance: 1e-4,
             end_velocity_tolerance: 1e-3,
             max_limit_correction: 0.2,
-            max_speed_correction: 0.15,
-            max_torque_correction: 0.5,
+            max_speed_correction: max_speed_correction(),
+            max_torque_correction: max_torque_correction(),
             slowdown_ramp: 0.05,
             single_precision_weights: true,
             time_scaling: TimeScaling::Prolong,
