@@ -84,8 +84,8 @@ pub struct PlanSettings {
     /// the UR5e cell's to the slow-down (8-25 % sub-optimal, e.g. after a path correction that
     /// left the torque 1.58x over); from 0.8 up the same plans: 4.1 mean sub-optimality 0.886 ->
     /// 0.844 % (worst 25.3 -> 19.5 %), UR5e 1.747 -> 1.739 % (one of the five longer, 2.0 ->
-    /// 11.3 %), demo unchanged; the 11 plans take 3-5 M instructions instead of 2.7-3.6 M, the
-    /// slowest plans are not among them.
+    /// 11.3 %), demo unchanged; the 11 plans take 4.8-5.0 M instructions on average instead of
+    /// 2.7-3.6 M, the slowest plans are not among them.
     #[serde(default = "max_torque_correction")]
     pub max_torque_correction: f64,
     /// The GP mean reads single-precision copies of its weights (f32 partial sums, f64
