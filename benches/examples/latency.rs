@@ -23,13 +23,10 @@
 //! A shared machine has phases in which every plan is slower (on the 2-core KVM machine of
 //! BENCHMARKS.md, 1.3-2x slower for seconds at a time). With `TOMP_LATENCY_GAUGE=Q`
 //! query `Q` is planned again after every call, as a gauge of the machine's speed at that moment
-//! (not counted in the statistics): the report adds the gauge's distribution relative to its
-//! 5th percentile (the machine's fast phase) and the learned plans' times divided by that
-//! relative gauge (the median over the 17 gauges around each call): what the same round would
-//! have measured in the fast phase. A run in a slow phase from start to end has no fast phase
-//! to compare with: `TOMP_LATENCY_GAUGE_FAST=US` takes the gauge's fast time from an earlier run
-//! instead. The raw times stay the measurement; the normalised ones say how much of a tail is
-//! the machine's.
+//! (not counted in the statistics): the report adds the gauge relative to its fast time and the
+//! learned plans' times normalised by it ([`tomp_pipeline::eval::normalise_by_gauge`], as `tomp
+//! eval` does). A run in a slow phase from start to end has no fast phase to compare with:
+//! `TOMP_LATENCY_GAUGE_FAST=US` takes the gauge's fast time from an earlier run instead.
 
 use std::time::Instant;
 use tomp_planner::clock::thread_cpu_time;
@@ -111,10 +108,11 @@ fn main() -> Result<(), Box<dyn std::error::Error>> {
     }
     let mut scratch = planner.scratch();
     let mut out = planner.output();
-    // Thread CPU of the gauge plan after each call, and the index of each learned call's gauge.
+    // Thread CPU of the gauge plan after each call, and of each call if it was a learned plan
+    // (NaN otherwise), for the normalisation.
     let mut gauges: Vec<f64> = Vec::new();
     let (mut gauge_scratch, mut gauge_out) = (planner.scratch(), planner.output());
-    let mut learned_at: Vec<usize> = Vec::new();
+    let mut learned_or_nan: Vec<f64> = Vec::new();
     let (mut cpu, mut wall) = (Vec::new(), Vec::new());
     // Thread CPU of the learned plans alone, and of the optimal fallback's.
     let (mut learned_cpu, mut fallback_cpu) = (Vec::new(), Vec::new());
@@ -145,12 +143,13 @@ fn main() -> Result<(), Box<dyn std::error::Error>> {
                 (Ok(()), Source::Optimal) => fallback_cpu.push(c),
                 (Ok(()), _) => {
                     learned_cpu.push(c);
-                    learned_at.push(gauges.len());
                     works.push((c, out.work));
                 }
                 _ => {}
             }
             if let Some(g) = gauge {
+                let learned = r.is_ok() && out.source != Source::Optimal;
+                learned_or_nan.push(if learned { c } else { f64::NAN });
                 // Planned into its own buffers: the call's output is still read below.
                 let g0 = thread_cpu_time();
                 let _ = planner.plan_into(&inputs[g], &mut gauge_scratch, &mut gauge_out);
@@ -209,41 +208,16 @@ fn main() -> Result<(), Box<dyn std::error::Error>> {
     if let Ok(path) = std::env::var("TOMP_LATENCY_TIMES") {
         std::fs::write(&path, serde_json::to_string(&first_cpu)?)?;
     }
-    // The learned calls divided by the machine's relative speed around them (see the docs).
-    let mut normalised: Vec<f64> = Vec::new();
-    let mut gauge_rel: Vec<f64> = Vec::new();
-    let mut fast_us = None;
-    if !gauges.is_empty() {
-        let mut sorted = gauges.clone();
-        sorted.sort_by(f64::total_cmp);
-        let fast = match std::env::var("TOMP_LATENCY_GAUGE_FAST") {
-            Ok(v) => match v.parse::<f64>() {
-                Ok(f) if f > 0.0 && f.is_finite() => f,
-                _ => return Err(format!("TOMP_LATENCY_GAUGE_FAST={v}: not a time > 0").into()),
-            },
-            Err(_) => quantile(&sorted, 0.05),
-        };
-        fast_us = Some(fast);
-        let phase = |i: usize| {
-            let (lo, hi) = (i.saturating_sub(8), (i + 9).min(gauges.len()));
-            let mut w = gauges[lo..hi].to_vec();
-            w.sort_by(f64::total_cmp);
-            quantile(&w, 0.5) / fast
-        };
-        normalised = learned_cpu
-            .iter()
-            .zip(&learned_at)
-            .map(|(&c, &i)| c / phase(i))
-            .collect();
-        gauge_rel = sorted.iter().map(|g| g / fast).collect();
-    }
-    for v in [
-        &mut cpu,
-        &mut wall,
-        &mut learned_cpu,
-        &mut fallback_cpu,
-        &mut normalised,
-    ] {
+    let fast = match std::env::var("TOMP_LATENCY_GAUGE_FAST") {
+        Ok(v) => match v.parse::<f64>() {
+            Ok(f) if f > 0.0 && f.is_finite() => Some(f),
+            _ => return Err(format!("TOMP_LATENCY_GAUGE_FAST={v}: not a time > 0").into()),
+        },
+        Err(_) => None,
+    };
+    let gauge_report = gauge
+        .and_then(|g| tomp_pipeline::eval::normalise_by_gauge(g, &learned_or_nan, &gauges, fast));
+    for v in [&mut cpu, &mut wall, &mut learned_cpu, &mut fallback_cpu] {
         v.sort_by(f64::total_cmp);
     }
     calls.sort_by(|a, b| b.0.total_cmp(&a.0));
@@ -294,16 +268,7 @@ fn main() -> Result<(), Box<dyn std::error::Error>> {
         "wall_us": stats(&wall),
         "learned_cpu_us": stats(&learned_cpu),
         "fallback_cpu_us": stats(&fallback_cpu),
-        "gauge": gauge.filter(|_| !gauge_rel.is_empty()).map(|g| serde_json::json!({
-            "query": g,
-            "fast_us": fast_us,
-            "relative": {
-                "median": quantile(&gauge_rel, 0.5),
-                "p90": quantile(&gauge_rel, 0.9),
-                "max": gauge_rel[gauge_rel.len() - 1],
-            },
-            "learned_cpu_us_normalised": stats(&normalised),
-        })),
+        "gauge": gauge_report,
         "speed_correction": speed,
         "limit_correction": limit,
         "torque_correction": torque,

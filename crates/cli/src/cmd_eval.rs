@@ -105,6 +105,18 @@ pub fn print_table(e: &Eval) {
         e.optimal_solve_ms.p99,
         e.refused
     );
+    if let Some(g) = &e.machine_gauge {
+        println!(
+            "machine gauge (query {} planned again after every call): {:.2} / {:.2} / {:.2} x its fast time (median / p90 / max); thread CPU normalised to the fast phase: median {:.0} us, p99 {:.0} us, max {:.0} us",
+            g.query,
+            g.relative.median,
+            g.relative.p90,
+            g.relative.max,
+            g.normalised.median,
+            g.normalised.p99,
+            g.normalised.max
+        );
+    }
     if e.fallback > 0 {
         println!(
             "optimal fallback: {} queries, {:.1} ms median, {:.1} ms max thread CPU (not in the latency above)",

@@ -12,12 +12,14 @@
 //! queries outside the trained boxes.
 
 mod baselines;
+mod gauge;
 mod queries;
 mod reference;
 mod report;
 mod rows;
 mod topp;
 
+pub use gauge::{Gauge, Spread, normalise as normalise_by_gauge};
 pub use queries::test_queries;
 pub use reference::{Reference, references};
 pub use report::*;
@@ -164,6 +166,14 @@ pub fn evaluate(
                 .map(|r| r.plan_cpu_us)
                 .collect::<Vec<_>>(),
         ),
+        machine_gauge: {
+            let times: Vec<f64> = results
+                .iter()
+                .map(|r| if learned(&r) { r.plan_cpu_us } else { f64::NAN })
+                .collect();
+            let gauges: Vec<f64> = results.iter().map(|r| r.gauge_cpu_us).collect();
+            gauge::normalise(0, &times, &gauges, None)
+        },
         fallback: fallback.len(),
         fallback_latency_cpu_us: latency(&fallback),
         optimal_solve_ms: latency(&results.iter().map(|r| r.optimal_ms).collect::<Vec<_>>()),

@@ -143,6 +143,7 @@ pub fn plan_references(planner: &Planner, refs: &[Reference]) -> Result<Vec<Quer
             speed_correction: f64::NAN,
             torque_correction: f64::NAN,
             plan_cpu_us: f64::NAN,
+            gauge_cpu_us: f64::NAN,
             plan_duration: f64::NAN,
             plan_peak_utilization: f64::NAN,
             time_scaling: f64::NAN,
@@ -180,7 +181,10 @@ pub fn plan_references(planner: &Planner, refs: &[Reference]) -> Result<Vec<Quer
         results.push(q);
     }
     // Latency: the shipped planner alone over the queries, as a server would run it (the loop
-    // above interleaves three planners, whose weights would evict each other from the cache).
+    // above interleaves three planners, whose weights would evict each other from the cache),
+    // each call followed by the gauge (the first query again, into its own buffers).
+    let gauge = results.first().map(|q| input_of(&q.x, d));
+    let (mut gauge_scratch, mut gauge_out) = (planner.scratch(), planner.output());
     for q in results.iter_mut() {
         let input = input_of(&q.x, d);
         let c0 = thread_cpu_time();
@@ -189,6 +193,11 @@ pub fn plan_references(planner: &Planner, refs: &[Reference]) -> Result<Vec<Quer
         if r.is_ok() {
             q.plan_us = out.calculation_duration;
             q.plan_cpu_us = cpu_us;
+        }
+        if let Some(g) = &gauge {
+            let g0 = thread_cpu_time();
+            let _ = planner.plan_into(g, &mut gauge_scratch, &mut gauge_out);
+            q.gauge_cpu_us = (thread_cpu_time() - g0) * 1e6;
         }
     }
     Ok(results)
