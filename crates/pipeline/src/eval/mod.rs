@@ -172,7 +172,7 @@ pub fn evaluate(
                 .map(|r| if learned(&r) { r.plan_cpu_us } else { f64::NAN })
                 .collect();
             let gauges: Vec<f64> = results.iter().map(|r| r.gauge_cpu_us).collect();
-            gauge::normalise(0, &times, &gauges, None)
+            rows::gauge_query(&results).and_then(|g| gauge::normalise(g, &times, &gauges, None))
         },
         fallback: fallback.len(),
         fallback_latency_cpu_us: latency(&fallback),

@@ -131,8 +131,8 @@ pub struct QueryResult {
     /// Thread CPU time of the shipped plan (µs), NaN when refused.
     #[serde(default = "nan", deserialize_with = "f64_or_nan")]
     pub plan_cpu_us: f64,
-    /// Thread CPU time of the gauge plan (the first query again) right after this one (µs;
-    /// [`Eval::machine_gauge`]).
+    /// Thread CPU time of the gauge plan (the first learned query again) right after this one
+    /// (µs; [`Eval::machine_gauge`]).
     #[serde(default = "nan", deserialize_with = "f64_or_nan")]
     pub gauge_cpu_us: f64,
     /// Single-thread plan latency (µs), NaN when refused.
@@ -307,8 +307,8 @@ pub struct Eval {
     /// descheduled.
     #[serde(default)]
     pub plan_latency_cpu_us: Latency,
-    /// The machine's speed during that measurement (the first query planned again after every
-    /// call) and the learned plans' thread CPU divided by it (`eval::gauge`).
+    /// The machine's speed during that measurement (the first learned query planned again after
+    /// every call) and the learned plans' thread CPU divided by it (`eval::gauge`).
     #[serde(default)]
     pub machine_gauge: Option<super::gauge::Gauge>,
     /// Optimal planner solve time (ms).

@@ -182,8 +182,8 @@ pub fn plan_references(planner: &Planner, refs: &[Reference]) -> Result<Vec<Quer
     }
     // Latency: the shipped planner alone over the queries, as a server would run it (the loop
     // above interleaves three planners, whose weights would evict each other from the cache),
-    // each call followed by the gauge (the first query again, into its own buffers).
-    let gauge = results.first().map(|q| input_of(&q.x, d));
+    // each call followed by the gauge (a learned plan planned again, into its own buffers).
+    let gauge = gauge_query(&results).map(|i| input_of(&results[i].x, d));
     let (mut gauge_scratch, mut gauge_out) = (planner.scratch(), planner.output());
     for q in results.iter_mut() {
         let input = input_of(&q.x, d);
@@ -201,6 +201,15 @@ pub fn plan_references(planner: &Planner, refs: &[Reference]) -> Result<Vec<Quer
         }
     }
     Ok(results)
+}
+
+/// The query planned again after every timed call as the machine's gauge
+/// ([`crate::eval::Gauge`]): the first one the shipped planner answered with a learned plan (a
+/// refusal or the optimal fallback would time another code path, the fallback tens of ms).
+pub(crate) fn gauge_query(results: &[QueryResult]) -> Option<usize> {
+    results
+        .iter()
+        .position(|q| q.error.is_none() && q.plan_source == Source::Learned)
 }
 
 /// Flagged by the planner: a warning or a refusal.
