@@ -4,7 +4,7 @@
 use crate::progress::Reporter;
 use anyhow::{Context, Result};
 use std::path::{Path, PathBuf};
-use tomp_pipeline::eval::{Eval, EvalOptions, evaluate, input_of, test_queries};
+use tomp_pipeline::eval::{Eval, EvalOptions, evaluate, input_of, read_queries, test_queries};
 use tomp_pipeline::scenario;
 use tomp_planner::{PlanSettings, Planner};
 
@@ -20,9 +20,19 @@ pub struct EvalArgs {
     /// Output JSON with every number.
     #[arg(long)]
     pub json: PathBuf,
-    /// Number of test queries.
+    /// Number of test queries (random poses in the boxes, IK with the scenario's solver).
     #[arg(long, default_value_t = 200)]
     pub test_queries: usize,
+    /// Read the test queries from this file instead (one a line: q_start, q_goal, payload mass,
+    /// comma- or space-separated; `#` comments and a header line allowed), e.g. poses solved by
+    /// an IK of another library.
+    #[arg(long, value_name = "FILE")]
+    pub queries: Option<PathBuf>,
+    /// Measurement noise on every start joint (rad): each test query's start is moved by a
+    /// uniform draw in +-this, as a start read from encoders is (its plan from the exact start
+    /// is compared in the report); 0 asks from the exact poses.
+    #[arg(long, value_name = "RAD", default_value_t = tomp_pipeline::eval::DEFAULT_START_NOISE)]
+    pub start_noise: f64,
     /// Seed of the test queries.
     #[arg(long, default_value_t = 12345)]
     pub seed: u64,
@@ -59,8 +69,8 @@ pub struct EvalArgs {
     /// weight stream per plan); what it costs shows in the rows.
     #[arg(long, value_name = "K")]
     pub components: Option<usize>,
-    /// Ramp of the planner's local slow-down in seconds (0: uniform time scaling only, the
-    /// session-6 rule); default: the planner's default.
+    /// Ramp of the planner's local slow-down in seconds (0: uniform time scaling only);
+    /// default: the planner's default.
     #[arg(long, value_name = "SECONDS")]
     pub slowdown_ramp: Option<f64>,
     /// The planner's `max_torque_correction` (0: no torque correction by the weights);
@@ -115,6 +125,19 @@ pub fn print_table(e: &Eval) {
             g.normalised.median,
             g.normalised.p99,
             g.normalised.max
+        );
+    }
+    if let Some(n) = &e.start_noise {
+        println!(
+            "start noise +-{:.0e} rad on every start joint: {} of {} answered by the learned model ({} from the exact starts); duration change against the exact start {:.4} % mean, {:.4} % max, {} of {} within 0.1 %",
+            n.amplitude_rad,
+            n.learned,
+            n.queries,
+            n.learned_unperturbed,
+            n.duration_change_pct.mean,
+            n.duration_change_pct.max,
+            n.within_0_1_pct,
+            n.compared
         );
     }
     if e.fallback > 0 {
@@ -245,8 +268,14 @@ pub fn run(a: &EvalArgs) -> Result<()> {
         planner = exact;
     }
     let nominal = a.nominal_model.as_deref().map(load).transpose()?;
+    let queries = match &a.queries {
+        Some(p) => Some(read_queries(p, l.model.nv)?),
+        None => None,
+    };
     let o = EvalOptions {
         count: a.test_queries,
+        queries,
+        start_noise: a.start_noise,
         seed: a.seed,
         reference: a.reference.clone(),
         ruckig: a.ruckig,

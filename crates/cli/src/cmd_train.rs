@@ -85,6 +85,15 @@ pub struct TrainArgs {
     /// Torque corrections per training motion at most, with `--correct-targets`.
     #[arg(long, default_value_t = 4)]
     pub target_passes: usize,
+    /// Tolerance of every joint input's training range (rad): a start or goal joint this far
+    /// outside the range the model saw is still planned by it, and a joint whose training range
+    /// is at most this wide (held still by the cell) is left out of the GP's input and checked
+    /// against its training value with this tolerance.
+    #[arg(long, value_name = "RAD", default_value_t = 1e-3)]
+    pub joint_tolerance: f64,
+    /// The same for the payload mass (kg).
+    #[arg(long, value_name = "KG", default_value_t = 0.01)]
+    pub payload_tolerance: f64,
     /// No progress bar or progress lines.
     #[arg(long)]
     pub quiet: bool,
@@ -112,6 +121,10 @@ impl TrainArgs {
                     passes: self.target_passes,
                 },
                 None => TargetLimits::Off,
+            },
+            input_tolerance: tomp_pipeline::InputTolerance {
+                joint: self.joint_tolerance,
+                payload: self.payload_tolerance,
             },
             ..TrainSettings::default()
         };
@@ -197,6 +210,30 @@ pub fn print_report(r: &TrainReport) {
             t.seconds
         );
     }
+    if !r.fixed_inputs.is_empty() {
+        let dof = (r.hyperparameters.dim() - 1) / 2;
+        let names: Vec<String> = r
+            .fixed_inputs
+            .iter()
+            .map(|&k| tomp_planner::input_name(k, dof))
+            .collect();
+        eprintln!(
+            "constant inputs, left out of the GP and checked against their training value: {}",
+            names.join(", ")
+        );
+    }
+    eprintln!(
+        "GP length scales (input standard deviations): {}",
+        r.hyperparameters
+            .kernel
+            .length_scales
+            .iter()
+            .enumerate()
+            .filter(|(k, _)| !r.fixed_inputs.contains(k))
+            .map(|(_, l)| format!("{l:.3}"))
+            .collect::<Vec<_>>()
+            .join(" ")
+    );
     eprintln!(
         "time: encode {:.1} s, hyperparameters {:.1} s, GP fit {:.1} s (jitter {:.1e})",
         r.encode_seconds, r.hyper_seconds, r.fit_seconds, r.jitter_used

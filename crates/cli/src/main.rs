@@ -7,6 +7,7 @@ mod cmd_demo;
 mod cmd_dynamics;
 mod cmd_eval;
 mod cmd_generate;
+mod cmd_model;
 mod cmd_optimal;
 mod cmd_plan;
 mod cmd_sweep;
@@ -36,6 +37,11 @@ enum Cmd {
     Robot {
         #[command(subcommand)]
         cmd: RobotCmd,
+    },
+    /// Model file commands.
+    Model {
+        #[command(subcommand)]
+        cmd: ModelCmd,
     },
     /// Inverse dynamics of CSV rows `q..., qd..., qdd...` from stdin, one torque row per input row.
     InverseDynamics(cmd_dynamics::InverseDynamicsArgs),
@@ -67,12 +73,22 @@ enum RobotCmd {
     Info(cmd_dynamics::InfoArgs),
 }
 
+#[derive(Subcommand, Debug)]
+enum ModelCmd {
+    /// What a model file was trained for: robot, joints, every input's training range,
+    /// tolerance and length scale, the inputs left out as constants, DMP3 and GP sizes.
+    Info(cmd_model::ModelInfoArgs),
+}
+
 fn main() -> ExitCode {
     let cli = Cli::parse();
     let r = match &cli.cmd {
         Cmd::Robot {
             cmd: RobotCmd::Info(a),
         } => cmd_dynamics::run_info(a),
+        Cmd::Model {
+            cmd: ModelCmd::Info(a),
+        } => cmd_model::run_info(a),
         Cmd::InverseDynamics(a) => cmd_dynamics::run_inverse_dynamics(a),
         Cmd::Optimal(a) => cmd_optimal::run(a),
         Cmd::Sample(a) => cmd_active::run_sample(a),

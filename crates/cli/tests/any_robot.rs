@@ -55,7 +55,8 @@ fn csv(q: &[f64]) -> String {
 }
 
 /// The whole chain on one scenario; `nv` joints expected.
-fn pipeline(scenario: &str, nv: usize, payload: f64) {
+/// The whole pipeline on a small scenario; `held` lists the joints the cell never moves.
+fn pipeline(scenario: &str, nv: usize, payload: f64, held: &[usize]) {
     let dir = scratch(scenario.trim_end_matches(".toml"));
     let sc = root().join("fixtures/scenarios").join(scenario);
     let sc = sc.to_str().unwrap();
@@ -108,6 +109,40 @@ fn pipeline(scenario: &str, nv: usize, payload: f64) {
     );
     assert_eq!(report["n"].as_u64(), Some(n_queries));
 
+    // model info: every input's range and tolerance; the joints the cell holds are constants
+    let info: serde_json::Value =
+        serde_json::from_str(&run(&["model", "info", &d("model.tomp"), "--json"])).unwrap();
+    assert_eq!(info["joint_names"].as_array().unwrap().len(), nv);
+    let inputs = info["inputs"].as_array().unwrap();
+    assert_eq!(inputs.len(), 2 * nv + 1);
+    let constant: Vec<&str> = inputs
+        .iter()
+        .filter(|i| i["constant"].as_bool().unwrap())
+        .map(|i| i["name"].as_str().unwrap())
+        .collect();
+    let expected: Vec<String> = held
+        .iter()
+        .flat_map(|j| [format!("q_start[{j}]"), format!("q_goal[{j}]")])
+        .collect();
+    let mut constant_sorted = constant.clone();
+    constant_sorted.sort();
+    let mut expected_sorted: Vec<&str> = expected.iter().map(|s| s.as_str()).collect();
+    expected_sorted.sort();
+    assert_eq!(constant_sorted, expected_sorted, "{info}");
+    for i in inputs {
+        assert!(i["min"].as_f64().unwrap() <= i["max"].as_f64().unwrap());
+        assert!(i["tolerance"].as_f64().unwrap() > 0.0);
+        assert_eq!(
+            i["length_scale"].is_null(),
+            i["constant"].as_bool().unwrap()
+        );
+    }
+    let text = run(&["model", "info", &d("model.tomp")]);
+    assert!(
+        text.contains("inputs") && text.contains("q_goal[0]"),
+        "{text}"
+    );
+
     // plan between a pool point of each box
     let q_start = joints(&regions[0]["q"][0]);
     let last = regions[1]["q"].as_array().unwrap().len() - 1;
@@ -153,6 +188,45 @@ fn pipeline(scenario: &str, nv: usize, payload: f64) {
     assert!(plan["peak_velocity_utilization"].as_f64().unwrap() <= 1.0 + 1e-9);
     assert!(plan["duration"].as_f64().unwrap() > 0.05);
 
+    // the same start as encoders read it (every joint 5e-5 rad off): still the learned plan,
+    // of nearly the same duration (this 64-point model's predictions are 1.5x over the torque
+    // limit before the corrections, and which correction and slow-down passes run can change
+    // with the start: 1.3 % measured on the Panda query; the shipped models' figure is the
+    // evaluation's `start_noise` block)
+    let measured: Vec<f64> = q_start
+        .iter()
+        .enumerate()
+        .map(|(j, q)| q + if j % 2 == 0 { 5e-5 } else { -5e-5 })
+        .collect();
+    let out2 = d("plan_measured.json");
+    run(&[
+        "plan",
+        "--model",
+        &d("model.tomp"),
+        "--q-start",
+        &csv(&measured),
+        "--q-goal",
+        &csv(&q_goal),
+        "--payload-mass",
+        &format!("{payload}"),
+        "--out",
+        &out2,
+    ]);
+    let plan2 = json(Path::new(&out2));
+    assert_eq!(
+        plan["source"], plan2["source"],
+        "{}",
+        plan2["fallback_reason"]
+    );
+    let (t1, t2) = (
+        plan["duration"].as_f64().unwrap(),
+        plan2["duration"].as_f64().unwrap(),
+    );
+    assert!(
+        ((t2 - t1) / t1).abs() < 0.02,
+        "{t1} s from the exact start, {t2} s measured"
+    );
+
     // the model file knows its joint count: a start of nv - 1 joints is refused, naming nv
     let (ok, _, err) = tomp(&[
         "plan",
@@ -174,11 +248,13 @@ fn pipeline(scenario: &str, nv: usize, payload: f64) {
 #[test]
 fn ur5e_end_to_end_with_the_analytic_ur_solver() {
     // ur5e_demo.toml: 8 poses per box, 2 payloads (128 queries); the 5 kg rated payload
-    pipeline("ur5e_demo.toml", 6, 5.0);
+    // (tool vertical: the wrist's joint 5 is held at -pi/2)
+    pipeline("ur5e_demo.toml", 6, 5.0, &[4]);
 }
 
 #[test]
 fn seven_joint_chain_end_to_end_with_the_numeric_solver() {
     // panda_demo.toml: joint 3 held at 0, 8 poses per box, 2 payloads (128 queries)
-    pipeline("panda_demo.toml", 7, 3.0);
+    // (joint 3 by the scenario; joint 5 by the vertical tool, at 0 plus the IK's rounding noise)
+    pipeline("panda_demo.toml", 7, 3.0, &[2, 4]);
 }

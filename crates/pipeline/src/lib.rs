@@ -93,7 +93,7 @@ pub use metric::CompressionMetric;
 pub use progress::{Progress, Silent};
 pub use targets::{TargetLimits, TargetReport};
 pub use train::{
-    CompressionReport, HyperparameterChoice, OutputCompression, Spread, TrainReport, TrainSettings,
-    fit_output_basis, train, train_with_progress,
+    CompressionReport, HyperparameterChoice, InputTolerance, OutputCompression, Spread,
+    TrainReport, TrainSettings, fit_output_basis, train, train_with_progress,
 };
 pub use train_dir::{open_with_robot, train_dataset};

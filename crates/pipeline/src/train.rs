@@ -270,6 +270,34 @@ pub struct TrainSettings {
     /// [`CompressionMetric::Weights`].
     #[serde(default)]
     pub compression_metric: CompressionMetric,
+    /// Tolerance of the inputs' training ranges. Default [`InputTolerance::default`].
+    #[serde(default)]
+    pub input_tolerance: InputTolerance,
+}
+
+/// How far a query's input may lie outside its training range and still be planned by the
+/// model, and below which spread an input counts as constant. An input whose training range is
+/// at most its tolerance wide (a joint the cell's geometry holds still, a payload that is always
+/// the same) is left out of the GP's input ([`tomp_sgpr::Samples::with_fixed_inputs`]): the
+/// prediction cannot depend on its rounding noise, and a measured value within the tolerance of
+/// the training value is planned like the training value. Stored in the model file
+/// ([`TrainedModel::input_tolerance`]).
+#[derive(Clone, Copy, Debug, PartialEq, Serialize, Deserialize)]
+pub struct InputTolerance {
+    /// Joint positions (rad, > 0). Default 1e-3: ten times an encoder's noise and quantisation
+    /// (1e-6 to 1e-4 rad), far below any motion a model learns.
+    pub joint: f64,
+    /// Payload mass (kg, > 0). Default 0.01.
+    pub payload: f64,
+}
+
+impl Default for InputTolerance {
+    fn default() -> Self {
+        Self {
+            joint: 1e-3,
+            payload: 0.01,
+        }
+    }
 }
 
 impl Default for TrainSettings {
@@ -294,6 +322,7 @@ impl Default for TrainSettings {
             compression: OutputCompression::default(),
             targets: TargetLimits::default(),
             compression_metric: CompressionMetric::default(),
+            input_tolerance: InputTolerance::default(),
         }
     }
 }
@@ -329,6 +358,13 @@ impl TrainSettings {
             if max_components == Some(0) {
                 return bad("compression.max_components", "must be > 0 when given");
             }
+        }
+        let tol = self.input_tolerance;
+        if !(tol.joint.is_finite() && tol.joint > 0.0) {
+            return bad("input_tolerance.joint", "must be finite and > 0 (rad)");
+        }
+        if !(tol.payload.is_finite() && tol.payload > 0.0) {
+            return bad("input_tolerance.payload", "must be finite and > 0 (kg)");
         }
         if let TargetLimits::Correct { goal, passes } = self.targets
             && !(goal.is_finite() && goal > 0.0 && passes > 0)
@@ -417,6 +453,10 @@ pub struct TrainReport {
     pub hyper_seconds: f64,
     /// Seconds spent in the GP fit (wall; both fits with [`TargetLimits::Correct`]).
     pub fit_seconds: f64,
+    /// Inputs left out of the GP as constants of the model (indices into (q_start, q_goal,
+    /// payload); see [`InputTolerance`]).
+    #[serde(default)]
+    pub fixed_inputs: Vec<usize>,
     /// Hyperparameters used (standardised space).
     pub hyperparameters: Hyperparameters,
     /// Value of the hyperparameter objective at the end (Titsias bound), if optimised.
@@ -555,17 +595,25 @@ struct Fit {
     seconds: f64,
 }
 
+/// The GP's training inputs: `n x din` row-major, and the inputs left out as constants.
+#[derive(Clone, Copy)]
+struct GpInputs<'a> {
+    xs: &'a [f64],
+    din: usize,
+    fixed: &'a [bool],
+}
+
 /// The weight compression (the GP learns (scores, T_f) instead of (weights, T_f)) and the GP
 /// fit of the `n x dout` row-major targets `ys` (weights, then T_f) at the inputs `xs`.
 fn fit_outputs(
-    xs: &[f64],
+    inputs: &GpInputs<'_>,
     ys: &[f64],
-    din: usize,
     dout: usize,
     hyper: &Hyperparameters,
     settings: &TrainSettings,
     progress: &dyn crate::Progress,
 ) -> Result<Fit, PipelineError> {
+    let GpInputs { xs, din, fixed } = *inputs;
     let n = ys.len() / dout;
     let t_c = Instant::now();
     let (basis, compression, gp_ys) = match settings.compression {
@@ -611,7 +659,8 @@ fn fit_outputs(
     let gp_samples = match &gp_ys {
         Some((y, p)) => Samples::new(xs, din, y, *p)?,
         None => Samples::new(xs, din, ys, dout)?,
-    };
+    }
+    .with_fixed_inputs(fixed)?;
     let m = settings.num_inducing.min(n);
     let t2 = Instant::now();
     progress.start("GP fit", 1);
@@ -718,7 +767,27 @@ pub fn train_with_progress(
         xs.extend_from_slice(&e.x);
         ys.extend_from_slice(&e.y);
     }
-    let samples = Samples::new(&xs, din, &ys, dout)?;
+    // Training ranges, their tolerances, and the inputs left out as constants.
+    let mut input_min = vec![f64::INFINITY; din];
+    let mut input_max = vec![f64::NEG_INFINITY; din];
+    for x in xs.chunks_exact(din) {
+        for k in 0..din {
+            input_min[k] = input_min[k].min(x[k]);
+            input_max[k] = input_max[k].max(x[k]);
+        }
+    }
+    let tol = settings.input_tolerance;
+    let input_tolerance: Vec<f64> = (0..din)
+        .map(|k| if k < 2 * d { tol.joint } else { tol.payload })
+        .collect();
+    let fixed = tomp_planner::fixed_inputs(&input_min, &input_max, &input_tolerance);
+    if fixed.iter().all(|&f| f) {
+        return Err(PipelineError::Training(
+            "every input (start, goal, payload) is constant over the dataset: nothing to learn"
+                .into(),
+        ));
+    }
+    let samples = Samples::new(&xs, din, &ys, dout)?.with_fixed_inputs(&fixed)?;
 
     let t1 = Instant::now();
     progress.start("hyperparameters", 1);
@@ -758,15 +827,6 @@ pub fn train_with_progress(
     progress.advance(1);
     progress.finish();
 
-    // Training ranges.
-    let mut input_min = vec![f64::INFINITY; din];
-    let mut input_max = vec![f64::NEG_INFINITY; din];
-    for x in xs.chunks_exact(din) {
-        for k in 0..din {
-            input_min[k] = input_min[k].min(x[k]);
-            input_max[k] = input_max[k].max(x[k]);
-        }
-    }
     let durations: Vec<f64> = encoded.iter().map(|e| e.duration).collect();
     let dmin = durations.iter().fold(f64::INFINITY, |a, &b| a.min(b));
     let dmax = durations.iter().fold(0.0f64, |a, &b| a.max(b));
@@ -779,6 +839,7 @@ pub fn train_with_progress(
         duration_range: (dmin, dmax),
         input_min: input_min.clone(),
         input_max: input_max.clone(),
+        input_tolerance: input_tolerance.clone(),
         torque_scale: dataset.meta.torque_scale,
         dt: settings.dt,
         training_queries: n,
@@ -790,7 +851,12 @@ pub fn train_with_progress(
     // The GP on the encoded targets; with `targets`, those targets are brought within the
     // limits by the planner this first model makes (its corrections need no prediction) and
     // the GP is fitted again on them, with the same hyperparameters.
-    let mut fit = fit_outputs(&xs, &ys, din, dout, &hyper, settings, progress)?;
+    let gp_in = GpInputs {
+        xs: &xs,
+        din,
+        fixed: &fixed,
+    };
+    let mut fit = fit_outputs(&gp_in, &ys, dout, &hyper, settings, progress)?;
     let mut fit_seconds = fit.seconds;
     let targets = match settings.targets {
         TargetLimits::Off => None,
@@ -798,7 +864,7 @@ pub fn train_with_progress(
             let planner = tomp_planner::Planner::from_trained(assemble(fit.gp, fit.basis))?;
             let rep =
                 crate::targets::correct_targets(&planner, &xs, &mut ys, goal, passes, progress)?;
-            fit = fit_outputs(&xs, &ys, din, dout, &hyper, settings, progress)?;
+            fit = fit_outputs(&gp_in, &ys, dout, &hyper, settings, progress)?;
             fit_seconds += fit.seconds;
             Some(rep)
         }
@@ -820,6 +886,7 @@ pub fn train_with_progress(
         encode_seconds,
         hyper_seconds,
         fit_seconds,
+        fixed_inputs: (0..din).filter(|&k| fixed[k]).collect(),
         hyperparameters: fit.gp.hyperparameters().clone(),
         hyper_objective,
         hyper_status,

@@ -214,24 +214,22 @@ fn novelty_is_one_minus_the_largest_kernel_correlation() {
 }
 
 #[test]
-fn a_version_1_model_file_is_refused_with_a_version_error() {
+fn older_model_files_are_refused_with_a_version_error() {
     let (model, _) = trained();
-    let mut bytes = model.to_bytes().unwrap();
-    assert_eq!(file::FORMAT_VERSION, 2);
-    bytes[8..12].copy_from_slice(&1u32.to_le_bytes());
-    let e = TrainedModel::from_bytes(std::path::Path::new("old.tomp"), &bytes).unwrap_err();
-    assert!(
-        matches!(
-            e,
-            PlanError::File(FileError::Version {
-                found: 1,
-                expected: 2,
-                ..
-            })
-        ),
-        "{e}"
-    );
-    assert!(e.to_string().contains("old.tomp") && e.to_string().contains("retrain"));
+    assert_eq!(file::FORMAT_VERSION, 3);
+    for old in [1u32, 2] {
+        let mut bytes = model.to_bytes().unwrap();
+        bytes[8..12].copy_from_slice(&old.to_le_bytes());
+        let e = TrainedModel::from_bytes(std::path::Path::new("old.tomp"), &bytes).unwrap_err();
+        assert!(
+            matches!(
+                e,
+                PlanError::File(FileError::Version { found, expected: 3, .. }) if found == old
+            ),
+            "{e}"
+        );
+        assert!(e.to_string().contains("old.tomp") && e.to_string().contains("retrain"));
+    }
 }
 
 /// Max |qdd| difference (rad/s^2) between two models' decoded predictions at `x`.

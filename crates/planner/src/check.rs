@@ -99,7 +99,8 @@ impl Planner {
             });
         }
         let (pmin, pmax) = self.model.payload_range;
-        let slack = self.settings.range_tolerance * (pmax - pmin) + 1e-9;
+        let tol = self.model.input_tolerance[2 * self.model.dof];
+        let slack = (self.settings.range_tolerance * (pmax - pmin)).max(tol);
         if mu < pmin - slack || mu > pmax + slack || mu < 0.0 {
             return Err(PlanError::PayloadRange {
                 value: mu,

@@ -90,7 +90,9 @@ pub enum PlanError {
     },
     /// An input is outside the training range (only with
     /// [`crate::PlanSettings::out_of_range_is_error`]).
-    #[error("input {index} ({what}) = {value} outside the training range [{min}, {max}]")]
+    #[error(
+        "input {index} ({what}) = {value} outside the training range [{min}, {max}] by more than its slack {slack}"
+    )]
     OutsideTrainingRange {
         /// Index into x = (q_start, q_goal, payload).
         index: usize,
@@ -102,6 +104,9 @@ pub enum PlanError {
         min: f64,
         /// Training maximum.
         max: f64,
+        /// How far outside the range an input is still accepted: the larger of the model's
+        /// tolerance of this input and the planner's relative range tolerance.
+        slack: f64,
     },
     /// The query is far from every inducing point (only with
     /// [`crate::PlanSettings::novelty_is_error`]).

@@ -24,10 +24,12 @@ use std::path::{Path, PathBuf};
 
 /// The first eight bytes of every model file.
 pub const MAGIC: [u8; 8] = *b"TOMPMDL\0";
-/// The container and body layout version this build writes and reads. Version 2 (this build):
-/// the body holds the optional weight compression basis (`TrainedModel::output_basis`) and no
-/// separate novelty index. Version 1 files are refused with [`FileError::Version`] (retrain).
-pub const FORMAT_VERSION: u32 = 2;
+/// The container and body layout version this build writes and reads. Version 3 (this build):
+/// the body holds each input's range tolerance (`TrainedModel::input_tolerance`) and the GP's
+/// inputs left out as constants; version 2 added the optional weight compression basis
+/// (`TrainedModel::output_basis`). Older files are refused with [`FileError::Version`]
+/// (retrain).
+pub const FORMAT_VERSION: u32 = 3;
 const PREAMBLE: usize = 8 + 4 + 8 + 8 + 32;
 
 /// What a model file says about itself, readable without decoding the body.

@@ -122,6 +122,7 @@ mod corrections;
 mod error;
 mod fallback;
 pub mod file;
+mod info;
 mod io;
 mod model;
 mod planner;
@@ -133,8 +134,9 @@ mod trajectory;
 
 pub use error::PlanError;
 pub use file::ModelHeader;
+pub use info::{InputInfo, ModelInfo};
 pub use io::{PlanInput, PlanOutput, PlanWork, Source, Warnings};
-pub use model::{OutputBasis, RobotSpec, TrainedModel};
+pub use model::{OutputBasis, RobotSpec, TrainedModel, fixed_inputs, input_name};
 pub use planner::{PlanScratch, Planner};
 pub use settings::{Fallback, NoveltyMode, PlanSettings, TimeScaling};
 pub use targets::TargetCorrection;

@@ -145,6 +145,12 @@ pub struct TrainedModel {
     pub input_min: Vec<f64>,
     /// Largest value of each input over the training set.
     pub input_max: Vec<f64>,
+    /// Tolerance of each input's training range (length 2 dof + 1; rad, rad, kg): a query's
+    /// input may lie this far outside `[input_min, input_max]` (or the planner's relative
+    /// [`crate::PlanSettings::range_tolerance`] of the range, whichever is larger) and still be
+    /// planned by the model. An input whose range is at most this wide is a constant of the
+    /// model, left out of the GP's input ([`TrainedModel::fixed_inputs`]).
+    pub input_tolerance: Vec<f64>,
     /// Payload masses trained on, (min, max), kg.
     pub payload_range: (f64, f64),
     /// Ground-truth durations, (min, max), s.
@@ -187,6 +193,12 @@ impl TrainedModel {
         b.variances.truncate(k);
         b.components = k;
         Ok((dropped / b.outputs as f64).sqrt())
+    }
+
+    /// Which inputs are constants of the model, left out of the GP's input
+    /// ([`fixed_inputs`] of the training ranges and tolerances).
+    pub fn fixed_inputs(&self) -> Vec<bool> {
+        fixed_inputs(&self.input_min, &self.input_max, &self.input_tolerance)
     }
 
     /// Number of weight outputs dof M (the primitive's weights).
@@ -297,7 +309,12 @@ impl TrainedModel {
                 }
             }
             && self.input_min.len() == 2 * d + 1
-            && self.input_max.len() == 2 * d + 1;
+            && self.input_max.len() == 2 * d + 1
+            && self.input_tolerance.len() == 2 * d + 1
+            && self
+                .input_tolerance
+                .iter()
+                .all(|t| t.is_finite() && *t > 0.0);
         if !consistent {
             return Err(PlanError::Training(format!(
                 "model body inconsistent with its header or itself (dof {} vs {}, GP {} -> {})",
@@ -308,5 +325,26 @@ impl TrainedModel {
             )));
         }
         Ok(())
+    }
+}
+
+/// The inputs that do not vary over a training set beyond their tolerance: `max - min <= tol`.
+/// Training leaves them out of the GP's input and the planner checks them against their
+/// training value with the tolerance; one rule for both, here.
+pub fn fixed_inputs(min: &[f64], max: &[f64], tolerance: &[f64]) -> Vec<bool> {
+    min.iter()
+        .zip(max)
+        .zip(tolerance)
+        .map(|((lo, hi), tol)| hi - lo <= *tol)
+        .collect()
+}
+
+/// The name of input `k` of x = (q_start, q_goal, payload) for a `dof`-joint model:
+/// `q_start[j]`, `q_goal[j]` or `payload`.
+pub fn input_name(k: usize, dof: usize) -> String {
+    match k {
+        k if k < dof => format!("q_start[{k}]"),
+        k if k < 2 * dof => format!("q_goal[{}]", k - dof),
+        _ => "payload".to_string(),
     }
 }

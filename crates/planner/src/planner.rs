@@ -614,9 +614,9 @@ impl Planner {
         s.rigid.set_payload(&payload)?;
         let mut moving = 0;
         for j in 0..d {
-            let still = (input.q_goal[j] - input.q_start[j]).abs() <= st.still_tolerance;
-            s.still[j] = still && st.hold_still_joints;
-            moving += usize::from(!still);
+            let delta = (input.q_goal[j] - input.q_start[j]).abs();
+            s.still[j] = delta <= st.hold_still_tolerance && st.hold_still_joints;
+            moving += usize::from(delta > st.still_tolerance);
         }
         if moving == 0 {
             self.plan_at_rest(input, s, out)?;
@@ -651,21 +651,17 @@ impl Planner {
         // Training range.
         for k in 0..din {
             let (lo, hi) = (self.model.input_min[k], self.model.input_max[k]);
-            let slack = st.range_tolerance * (hi - lo) + 1e-12;
+            let slack = (st.range_tolerance * (hi - lo)).max(self.model.input_tolerance[k]);
             let v = s.x[k];
             if v < lo - slack || v > hi + slack {
                 if st.out_of_range_is_error || st.fallback != Fallback::Warn {
-                    let what = match k {
-                        k if k < d => format!("q_start[{k}]"),
-                        k if k < 2 * d => format!("q_goal[{}]", k - d),
-                        _ => "payload".to_string(),
-                    };
                     return Err(PlanError::OutsideTrainingRange {
                         index: k,
-                        what,
+                        what: crate::model::input_name(k, d),
                         value: v,
                         min: lo,
                         max: hi,
+                        slack,
                     });
                 }
                 out.warnings.outside_training_range |= 1u64 << k.min(63);
@@ -726,11 +722,11 @@ impl Planner {
                 None => p.weights.data.extend_from_slice(&s.y[..nw]),
             }
         }
-        // Joints whose start is their goal stay exactly still: no forcing, goal = start.
+        // Joints whose start is their goal are held: no forcing, so the joint stays still or
+        // creeps to its goal (within the hold tolerance) along the unforced primitive.
         for j in 0..d {
             if s.still[j] {
                 out.primitive.weights.joint_mut(j).fill(0.0);
-                out.primitive.goal[j] = input.q_start[j];
             }
         }
         self.dmp.correct_end_state_in_place(&mut out.primitive)?;

@@ -126,13 +126,22 @@ pub struct PlanSettings {
     /// every joint does, the plan is a single sample at rest (duration 0). Default 1e-9.
     #[serde(default = "still_tolerance")]
     pub still_tolerance: f64,
-    /// Hold a joint whose start is its goal exactly still in a moving plan (its DMP³ weights
-    /// zeroed). A time-optimal motion may swing such a joint out and back to use the dynamic
-    /// coupling: in the IRB 1100 demo the optimal planner moves axis 4 (start = goal = 0) by
-    /// up to 0.3 rad at 4 rad/s, and holding it still cost 0.11 points of mean sub-optimality
-    /// (0.70 -> 0.81 %) there. `false` plans such joints as predicted. Default `true`.
+    /// Hold a joint whose start is its goal in a moving plan (its DMP³ weights zeroed: the
+    /// joint stays still, or creeps from its start to its goal when they differ by up to
+    /// [`PlanSettings::hold_still_tolerance`]). A time-optimal motion may swing such a joint out
+    /// and back to use the dynamic coupling: in the IRB 1100 demo the optimal planner moves
+    /// axis 4 (start = goal = 0) by up to 0.3 rad at 4 rad/s, and holding it still cost 0.11
+    /// points of mean sub-optimality (0.70 -> 0.81 %) there. `false` plans such joints as
+    /// predicted. Default `true`.
     #[serde(default = "yes")]
     pub hold_still_joints: bool,
+    /// A joint whose start and goal differ by at most this (rad, >= 0) is held by
+    /// [`PlanSettings::hold_still_joints`]. A start read from encoders is never exactly the goal
+    /// of a joint the cell does not move: with a tolerance of zero, an encoder's noise of 1e-5
+    /// rad would switch such a joint from held to swung and change the plan by percent. Held,
+    /// the plan changes continuously with the noise. Default 1e-3.
+    #[serde(default = "hold_still_tolerance")]
+    pub hold_still_tolerance: f64,
     /// Rate (Hz) at which every plan is checked besides its output samples: torque (full RNEA,
     /// exact friction, the whole payload), velocity and position at the states a controller
     /// interpolating the samples at this rate commands (quintic interpolation, as
@@ -165,6 +174,10 @@ pub enum Fallback {
 
 fn still_tolerance() -> f64 {
     1e-9
+}
+
+fn hold_still_tolerance() -> f64 {
+    1e-3
 }
 
 fn one() -> f64 {
@@ -271,6 +284,7 @@ impl Default for PlanSettings {
             fallback_settings: tomp_optimal::Settings::default(),
             still_tolerance: still_tolerance(),
             hold_still_joints: true,
+            hold_still_tolerance: hold_still_tolerance(),
             check_rate_hz: check_rate(),
         }
     }
@@ -329,6 +343,9 @@ impl PlanSettings {
         }
         if !(self.still_tolerance.is_finite() && self.still_tolerance >= 0.0) {
             return bad("still_tolerance", "must be finite and >= 0");
+        }
+        if !(self.hold_still_tolerance.is_finite() && self.hold_still_tolerance >= 0.0) {
+            return bad("hold_still_tolerance", "must be finite and >= 0");
         }
         Ok(())
     }

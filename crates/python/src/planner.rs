@@ -441,7 +441,8 @@ impl Planner {
         self.inner.model().training_queries
     }
 
-    /// Trained payload masses (min, max) in kg; a plan outside (with 1 % slack) is a ValueError.
+    /// Trained payload masses (min, max) in kg; a plan outside (by more than the payload's
+    /// `input_tolerance` or 1 % of the range) is a ValueError.
     #[getter]
     fn payload_range(&self) -> (f64, f64) {
         self.inner.model().payload_range
@@ -469,6 +470,20 @@ impl Planner {
     #[getter]
     fn input_max<'py>(&self, py: Python<'py>) -> Bound<'py, PyArray1<f64>> {
         vec1(py, &self.inner.model().input_max)
+    }
+
+    /// How far outside its training range each input of x is still planned by the model (rad,
+    /// rad, kg), shape (2 dof + 1,).
+    #[getter]
+    fn input_tolerance<'py>(&self, py: Python<'py>) -> Bound<'py, PyArray1<f64>> {
+        vec1(py, &self.inner.model().input_tolerance)
+    }
+
+    /// Inputs that do not vary in the training data (a joint the cell holds still): left out of
+    /// the GP's input and checked against their training value with their tolerance.
+    #[getter]
+    fn fixed_inputs(&self) -> Vec<bool> {
+        self.inner.model().fixed_inputs()
     }
 
     /// Torque limits the plans are checked against (N·m), shape (dof,).

@@ -274,3 +274,28 @@ def test_planner_properties(planner):
     r = planner.robot()
     assert isinstance(r, tomp.Robot) and r.nv == 6
     assert "torque_margin" in planner.settings and "n_basis" in planner.dmp_settings
+
+
+def test_held_joint_is_a_constant_with_its_tolerance(planner, queries, cli, model_path):
+    # The demo cell holds axis 4 (tool vertical): a constant of the model, and a start read
+    # with an encoder's noise on it is still planned by the learned model.
+    fixed = planner.fixed_inputs
+    assert len(fixed) == 13 and fixed[3] and fixed[9] and not fixed[0] and not fixed[12]
+    tol = planner.input_tolerance
+    assert tol.shape == (13,) and np.all(tol[:12] == 1e-3) and tol[12] > 0
+    info = json.loads(
+        subprocess.run(
+            [str(cli), "model", "info", str(model_path), "--json"],
+            check=True,
+            capture_output=True,
+            text=True,
+        ).stdout
+    )
+    assert [i["constant"] for i in info["inputs"]] == list(fixed)
+    np.testing.assert_array_equal([i["min"] for i in info["inputs"]], planner.input_min)
+    q_start, q_goal, payload = split(queries[0])
+    noisy = q_start + np.array([5e-5, -5e-5, 5e-5, -5e-5, 5e-5, -5e-5])
+    a = planner.plan(q_start, q_goal, payload=payload)
+    b = planner.plan(noisy, q_goal, payload=payload)
+    assert a.source == b.source == "learned"
+    assert abs(b.duration - a.duration) / a.duration < 1e-3

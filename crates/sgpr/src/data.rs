@@ -13,6 +13,7 @@ pub struct Samples<'a> {
     n: usize,
     d: usize,
     p: usize,
+    fixed: Option<&'a [bool]>,
 }
 
 impl<'a> Samples<'a> {
@@ -65,7 +66,35 @@ impl<'a> Samples<'a> {
             n,
             d: n_inputs,
             p: n_outputs,
+            fixed: None,
         })
+    }
+
+    /// Marks inputs that the model leaves out: `fixed[k]` true makes input `k` a constant of
+    /// the model, ignored by the kernel at training and at prediction (its standardised value
+    /// is 0 whatever the query's). For an input that does not vary in the training data (a
+    /// joint the cell's geometry holds, a payload that is always the same) but carries rounding
+    /// noise: standardised by its own spread, that noise would otherwise become a full input
+    /// dimension, and a query off it by an encoder's noise would look far from every sample.
+    /// Which inputs are fixed is the caller's decision (it knows their units and tolerances).
+    pub fn with_fixed_inputs(mut self, fixed: &'a [bool]) -> Result<Self> {
+        if fixed.len() != self.d {
+            return Err(SgprError::Dimension {
+                what: "fixed-input mask (one per input)",
+                expected: self.d,
+                got: fixed.len(),
+            });
+        }
+        if fixed.iter().all(|&f| f) {
+            return Err(SgprError::Empty("every input is fixed"));
+        }
+        self.fixed = Some(fixed);
+        Ok(self)
+    }
+
+    /// The fixed-input mask ([`Samples::with_fixed_inputs`]), `None` when no input is fixed.
+    pub fn fixed_inputs(&self) -> Option<&'a [bool]> {
+        self.fixed
     }
 
     /// Number of samples.
@@ -110,13 +139,16 @@ impl<'a> Samples<'a> {
     }
 }
 
-/// Per-column affine standardisation `z = (v - mean) / scale`.
+/// Per-column affine standardisation `z = (v - mean) / scale`; a fixed column maps to 0.
 #[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
 pub struct Standardizer {
     /// Column means (data units), one per column.
     pub mean: Vec<f64>,
     /// Column standard deviations (data units, > 0; a constant column gets 1).
     pub scale: Vec<f64>,
+    /// Columns left out ([`Samples::with_fixed_inputs`]): standardised to 0 whatever their
+    /// value. Empty: none.
+    pub fixed: Vec<bool>,
 }
 
 impl Standardizer {
@@ -149,7 +181,29 @@ impl Standardizer {
                 }
             })
             .collect();
-        Self { mean, scale }
+        Self {
+            mean,
+            scale,
+            fixed: Vec::new(),
+        }
+    }
+
+    /// [`Standardizer::fit`] with the columns `fixed` (if any) left out: unit scale and a
+    /// standardised value of 0 for every row and every later query.
+    pub fn fit_with_fixed(data: &[f64], cols: usize, fixed: Option<&[bool]>) -> Self {
+        let mut s = Self::fit(data, cols);
+        if let Some(f) = fixed.filter(|f| f.iter().any(|&x| x)) {
+            for (k, _) in f.iter().enumerate().filter(|(_, x)| **x) {
+                s.scale[k] = 1.0;
+            }
+            s.fixed = f.to_vec();
+        }
+        s
+    }
+
+    /// Whether column `k` is left out.
+    pub fn is_fixed(&self, k: usize) -> bool {
+        self.fixed.get(k).copied().unwrap_or(false)
     }
 
     /// The identity transform for `cols` columns.
@@ -157,6 +211,7 @@ impl Standardizer {
         Self {
             mean: vec![0.0; cols],
             scale: vec![1.0; cols],
+            fixed: Vec::new(),
         }
     }
 
@@ -165,8 +220,8 @@ impl Standardizer {
         let cols = self.mean.len();
         let mut out = data.to_vec();
         for r in out.chunks_exact_mut(cols) {
-            for ((v, m), s) in r.iter_mut().zip(&self.mean).zip(&self.scale) {
-                *v = (*v - m) / s;
+            for (k, ((v, m), s)) in r.iter_mut().zip(&self.mean).zip(&self.scale).enumerate() {
+                *v = if self.is_fixed(k) { 0.0 } else { (*v - m) / s };
             }
         }
         out

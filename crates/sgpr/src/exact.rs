@@ -22,7 +22,7 @@ pub(crate) struct Prepared {
 impl Prepared {
     pub fn new(data: &Samples<'_>) -> Self {
         let (n, d, p) = (data.len(), data.n_inputs(), data.n_outputs());
-        let x_scaler = Standardizer::fit(data.inputs(), d);
+        let x_scaler = Standardizer::fit_with_fixed(data.inputs(), d, data.fixed_inputs());
         let y_scaler = Standardizer::fit(data.outputs(), p);
         let xs = x_scaler.apply(data.inputs());
         let yr = y_scaler.apply(data.outputs());

@@ -43,6 +43,16 @@ pub struct OptimizeSettings {
     pub tol_grad: f64,
     /// Relative jitter on `K_mm` (sparse) or `K_nn` (exact), fixed during the run; default 1e-6.
     pub jitter: f64,
+    /// Smallest length scale searched (standardised units: input standard deviations, > 0);
+    /// default 0.05. A length scale far below the spacing of the training inputs fits noise,
+    /// and makes the prediction jump with the last digits of an input; the search is kept above
+    /// this floor by the same quadratic wall as the box on every log hyperparameter.
+    #[serde(default = "min_length_scale")]
+    pub min_length_scale: f64,
+}
+
+fn min_length_scale() -> f64 {
+    0.05
 }
 
 impl Default for OptimizeSettings {
@@ -57,6 +67,7 @@ impl Default for OptimizeSettings {
             memory: 7,
             tol_grad: 1e-6,
             jitter: 1e-6,
+            min_length_scale: min_length_scale(),
         }
     }
 }
@@ -82,6 +93,9 @@ impl OptimizeSettings {
         }
         if !(self.tol_grad.is_finite() && self.tol_grad > 0.0) {
             return bad("tol_grad", "must be finite and > 0");
+        }
+        if !(self.min_length_scale.is_finite() && self.min_length_scale > 0.0) {
+            return bad("min_length_scale", "must be finite and > 0");
         }
         Ok(())
     }
@@ -151,11 +165,20 @@ impl Problem<'_> {
                 "log hyperparameter {i} is not finite"
             )));
         }
-        // Outside the box |log θ| <= 20 the objective is continued by a quadratic wall: the value
+        // Outside the box |log θ| <= 20 (log l >= log min_length_scale) the objective is continued by a quadratic wall: the value
         // at the clamped point plus BOX_WALL * excess^2. A long first L-BFGS step (the initial
         // inverse Hessian is the identity) then sees a large but finite cost and backtracks,
         // instead of ending the whole run at its first trial point.
-        let clamped: Vec<f64> = theta.iter().map(|v| v.clamp(-LOG_BOX, LOG_BOX)).collect();
+        // The first d parameters are the log length scales, floored at min_length_scale.
+        let floor = self.settings.min_length_scale.ln().clamp(-LOG_BOX, LOG_BOX);
+        let clamped: Vec<f64> = theta
+            .iter()
+            .enumerate()
+            .map(|(i, v)| {
+                let lo = if i < self.prep.d { floor } else { -LOG_BOX };
+                v.clamp(lo, LOG_BOX)
+            })
+            .collect();
         let excess: Vec<f64> = theta.iter().zip(&clamped).map(|(t, c)| t - c).collect();
         let h = Hyperparameters::from_log_params(&clamped);
         let r = match self.settings.objective {
@@ -230,7 +253,11 @@ pub fn optimize_hyperparameters(
         Some(s) if s < data.len() => {
             let rows = random_subset(data.len(), s, settings.seed ^ 0x5eed);
             let (x, y) = data.gather(&rows);
-            Prepared::new(&Samples::new(&x, data.n_inputs(), &y, data.n_outputs())?)
+            let sub = Samples::new(&x, data.n_inputs(), &y, data.n_outputs())?;
+            match data.fixed_inputs() {
+                Some(f) => Prepared::new(&sub.with_fixed_inputs(f)?),
+                None => Prepared::new(&sub),
+            }
         }
         _ => Prepared::new(data),
     };

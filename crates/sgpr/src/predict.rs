@@ -131,11 +131,20 @@ impl Core {
     ) -> Self {
         let (m, d) = (basis.n, basis.d);
         let p = y_scaler.mean.len();
+        // A fixed input is left out of the kernel: its multiplier is 0, so the query's value
+        // (rounding noise, an encoder's reading) cannot move the prediction.
         let x_mult = x_scaler
             .scale
             .iter()
             .zip(&kernel.length_scales)
-            .map(|(s, l)| 1.0 / (s * l))
+            .enumerate()
+            .map(|(k, (s, l))| {
+                if x_scaler.is_fixed(k) {
+                    0.0
+                } else {
+                    1.0 / (s * l)
+                }
+            })
             .collect();
         // alpha_std is column-major m x p in standardised output units.
         let sf2 = kernel.signal_variance;

@@ -133,6 +133,12 @@ impl SparseGp {
         fit_prepared(&prep, hyper, settings, idx, timings)
     }
 
+    /// The inputs' standardisation (means, standard deviations and the inputs left out):
+    /// a length scale `l_k` of [`SparseGp::hyperparameters`] is `l_k * scale_k` in data units.
+    pub fn input_scaler(&self) -> &crate::data::Standardizer {
+        &self.core.x_scaler
+    }
+
     /// Hyperparameters used (standardised space).
     pub fn hyperparameters(&self) -> &Hyperparameters {
         &self.hyper

@@ -20,13 +20,13 @@ mod rows;
 mod topp;
 
 pub use gauge::{Gauge, Spread, normalise as normalise_by_gauge};
-pub use queries::test_queries;
+pub use queries::{perturb_starts, read_queries, test_queries};
 pub use reference::{Reference, references};
 pub use report::*;
 pub use rows::{input_of, plan_references, raw_planner, row_of};
 pub use topp::{ToppReport, ToppVariant, topp_baseline};
 
-use crate::error::Result;
+use crate::error::{Result, bail};
 use crate::progress::Progress;
 use crate::scenario::Loaded;
 use baselines::{outside, ruckig_baseline, warm_start};
@@ -42,8 +42,25 @@ pub fn evaluate(
     o: &EvalOptions,
     progress: &dyn Progress,
 ) -> Result<Eval> {
-    let queries = test_queries(l, o.count, o.seed)?;
     let d = l.model.nv;
+    let exact = match &o.queries {
+        Some(q) => {
+            if let Some((i, x)) = q.iter().enumerate().find(|(_, x)| x.len() != 2 * d + 1) {
+                bail!(
+                    "test query {i} has {} numbers, this {d}-joint robot's have {}",
+                    x.len(),
+                    2 * d + 1
+                );
+            }
+            q.clone()
+        }
+        None => test_queries(l, o.count, o.seed)?,
+    };
+    if !(o.start_noise.is_finite() && o.start_noise >= 0.0) {
+        bail!("start noise {} rad: must be finite and >= 0", o.start_noise);
+    }
+    let (lower, upper) = (&l.model.lower[..d], &l.model.upper[..d]);
+    let queries = perturb_starts(&exact, lower, upper, o.start_noise, o.seed);
     let refs = references(l, &queries, o.seed, o.reference.as_deref(), progress)?;
     let mut results = plan_references(planner, &refs)?;
     let margin = planner.settings().torque_margin;
@@ -144,6 +161,17 @@ pub fn evaluate(
         None
     };
 
+    let start_noise = if o.start_noise > 0.0 {
+        Some(start_noise_report(
+            planner,
+            &results,
+            &queries,
+            &exact,
+            o.start_noise,
+        )?)
+    } else {
+        None
+    };
     let refused = results.iter().filter(|r| r.error.is_some()).count();
     let learned = |r: &&QueryResult| r.plan_source != tomp_planner::Source::Optimal;
     let lat: Vec<f64> = results.iter().filter(learned).map(|r| r.plan_us).collect();
@@ -154,7 +182,7 @@ pub fn evaluate(
         .collect();
     Ok(Eval {
         scenario: l.scenario.name.clone(),
-        test_queries: o.count,
+        test_queries: queries.len(),
         evaluated: results.len(),
         model_torque_scale: ts,
         rows,
@@ -183,7 +211,47 @@ pub fn evaluate(
         active_learning: None,
         warm_start,
         outside,
+        start_noise,
         queries: results,
         example,
+    })
+}
+
+/// Each evaluated (perturbed) query planned again from its exact start: how many of either
+/// the learned model answered, and how much the noise moved the durations.
+fn start_noise_report(
+    planner: &Planner,
+    results: &[QueryResult],
+    perturbed: &[Vec<f64>],
+    exact: &[Vec<f64>],
+    amplitude: f64,
+) -> Result<StartNoise> {
+    let d = planner.model().dof;
+    let learned = |s: tomp_planner::Source| s != tomp_planner::Source::Optimal;
+    let (mut n_learned, mut n_learned_exact) = (0, 0);
+    let mut changes = Vec::new();
+    for r in results {
+        let Some(i) = perturbed.iter().position(|x| *x == r.x) else {
+            bail!("an evaluated query is not among the test queries");
+        };
+        let p_learned = r.error.is_none() && learned(r.plan_source);
+        n_learned += usize::from(p_learned);
+        if let Ok(p) = planner.plan(&input_of(&exact[i], d))
+            && learned(p.source)
+        {
+            n_learned_exact += 1;
+            if p_learned {
+                changes.push(100.0 * ((r.plan_duration - p.duration) / p.duration).abs());
+            }
+        }
+    }
+    Ok(StartNoise {
+        amplitude_rad: amplitude,
+        queries: results.len(),
+        learned: n_learned,
+        learned_unperturbed: n_learned_exact,
+        compared: changes.len(),
+        within_0_1_pct: changes.iter().filter(|&&c| c <= 0.1).count(),
+        duration_change_pct: MeanMax::of(&changes),
     })
 }

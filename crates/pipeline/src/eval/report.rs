@@ -4,10 +4,17 @@ use serde::{Deserialize, Serialize};
 use std::path::PathBuf;
 
 /// What [`super::evaluate`] does besides the main rows.
-#[derive(Clone, Debug, Default)]
+#[derive(Clone, Debug)]
 pub struct EvalOptions {
-    /// Number of test queries.
+    /// Number of test queries (drawn at random; ignored with [`EvalOptions::queries`]).
     pub count: usize,
+    /// The test queries themselves, x = (q_start, q_goal, mass) each (for example from an
+    /// independent IK, [`super::read_queries`]); `None`: drawn in the boxes.
+    pub queries: Option<Vec<Vec<f64>>>,
+    /// Measurement noise on every start joint (rad, >= 0): each is moved by a uniform draw in
+    /// `[-start_noise, start_noise]`, as a start read from encoders is, before anything is
+    /// planned or solved; 0 asks from the exact poses. Default [`DEFAULT_START_NOISE`].
+    pub start_noise: f64,
     /// Seed of the test queries.
     pub seed: u64,
     /// Reference cache file.
@@ -20,6 +27,45 @@ pub struct EvalOptions {
     pub warm_start: usize,
     /// Outside-the-boxes queries.
     pub outside: usize,
+}
+
+/// The default [`EvalOptions::start_noise`] (rad): an encoder's noise and quantisation.
+pub const DEFAULT_START_NOISE: f64 = 1e-5;
+
+impl Default for EvalOptions {
+    fn default() -> Self {
+        Self {
+            count: 0,
+            queries: None,
+            start_noise: DEFAULT_START_NOISE,
+            seed: 0,
+            reference: None,
+            ruckig: false,
+            topp: false,
+            warm_start: 0,
+            outside: 0,
+        }
+    }
+}
+
+/// The test queries asked with a start perturbed by measurement noise, against the same
+/// queries asked from the exact start ([`EvalOptions::start_noise`]).
+#[derive(Clone, Debug, Serialize, Deserialize)]
+pub struct StartNoise {
+    /// Amplitude of the uniform noise on every start joint (rad).
+    pub amplitude_rad: f64,
+    /// Queries compared (those the optimal reference solved).
+    pub queries: usize,
+    /// Perturbed queries answered by the learned model (`source` learned).
+    pub learned: usize,
+    /// The same queries from the exact start answered by the learned model.
+    pub learned_unperturbed: usize,
+    /// Queries learned both ways (the durations compared).
+    pub compared: usize,
+    /// |T(perturbed) - T(exact)| / T(exact) over those (%).
+    pub duration_change_pct: MeanMax,
+    /// Of those, how many changed by at most 0.1 %.
+    pub within_0_1_pct: usize,
 }
 
 /// Mean and max.
@@ -337,6 +383,9 @@ pub struct Eval {
     /// Queries outside the boxes.
     #[serde(default)]
     pub outside: Option<Outside>,
+    /// The test queries' start noise and what it changed.
+    #[serde(default)]
+    pub start_noise: Option<StartNoise>,
     /// Per-query results.
     pub queries: Vec<QueryResult>,
     /// One example at the heaviest payload: optimal and learned samples for Fig. 3.

@@ -394,6 +394,13 @@ class Planner:
     def input_max(self) -> F64:
         """Largest training input per entry of (q_start, q_goal, payload)."""
     @property
+    def input_tolerance(self) -> F64:
+        """How far outside its training range each input is still planned by the model (rad, kg)."""
+    @property
+    def fixed_inputs(self) -> list[bool]:
+        """Inputs that do not vary in the training data: left out of the GP, checked against their
+        training value with their tolerance."""
+    @property
     def torque_limits(self) -> F64:
         """Torque limits the plans are checked against (N·m)."""
     @property
