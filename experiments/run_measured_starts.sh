@@ -12,7 +12,10 @@
 #   eval-indep.json      1,000 poses solved by damped least squares on Pinocchio's kinematics
 #                        (tools/independent_queries.py), the same noise, against the same optimal
 #                        reference as the generator's own queries.
-# Needs Pinocchio for the last step: python3 -m venv /tmp/venv && /tmp/venv/bin/pip install pin numpy
+#   torque-noise1e-4.json the plans of eval-noise1e-4.json made again through the Python module and
+#                        their torque recomputed by Pinocchio at 1 kHz (tools/pinocchio_torque_check.py).
+# Needs Pinocchio and the module: python3 -m venv /tmp/venv && /tmp/venv/bin/pip install pin numpy
+# maturin, then the module as tools/pinocchio_torque_check.py says; PYTHON=/tmp/venv/bin/python.
 set -euo pipefail
 cd "$(dirname "$0")/.."
 OUT=${OUT:-runs}
@@ -20,7 +23,7 @@ PY=${PYTHON:-python3}
 cargo build --release -p tomp-cli
 T=${TOMP:-target/release/tomp}
 cell() {
-  local name=$1 scenario=$2 flags=$3
+  local name=$1 scenario=$2 urdf=$3 flags=$4
   local dir="$OUT/$name"
   mkdir -p "$dir"
   $T generate --scenario "$scenario" --out "$dir/ds"
@@ -28,6 +31,8 @@ cell() {
   $T model info "$dir/$name.tomp"
   $T eval --scenario "$scenario" --model "$dir/$name.tomp" --test-queries 1000 --seed 777 \
     --start-noise 1e-4 --reference "$dir/ref1000-noise1e-4.json" --json "$dir/eval-noise1e-4.json"
+  $PY tools/pinocchio_torque_check.py "$urdf" "$dir/$name.tomp" "$dir/eval-noise1e-4.json" \
+    --tomp "$T" --out "$dir/torque-noise1e-4.json"
   $T eval --scenario "$scenario" --model "$dir/$name.tomp" --test-queries 2025 \
     --reference "$dir/ref.json" --json "$dir/eval.json"
   $T sample --scenario "$scenario" --out "$dir/pools.json"
@@ -36,8 +41,8 @@ cell() {
   $T eval --scenario "$scenario" --model "$dir/$name.tomp" --queries "$dir/indep.csv" \
     --reference "$dir/ref-indep.json" --json "$dir/eval-indep.json"
 }
-cell fixed fixtures/scenarios/fixed.toml \
+cell fixed fixtures/scenarios/fixed.toml fixtures/robots/irb1100_4_058.urdf \
   "--basis 40 --inducing 4250 --components 100 --correct-targets 1.0"
-cell ur5e fixtures/scenarios/ur5e.toml \
+cell ur5e fixtures/scenarios/ur5e.toml fixtures/robots/ur5e.urdf \
   "--basis 40 --inducing 4250 --components 100 --correct-targets 1.0 --compression-metric acceleration"
 python3 tools/measured_starts_summary.py "$OUT/fixed" "$OUT/ur5e" --out experiments/measured_starts.json

@@ -52,6 +52,8 @@ def cell(folder):
     base = json.load(open(os.path.join(folder, "eval.json")))
     indep = json.load(open(os.path.join(folder, "eval-indep.json")))
     n = noise["start_noise"]
+    tpath = os.path.join(folder, "torque-noise1e-4.json")
+    torque = json.load(open(tpath)) if os.path.exists(tpath) else None
     nov = lambda e: statistics.mean(q["novelty"] for q in e["queries"] if q["novelty"] == q["novelty"])
     return {
         "scenario": base["scenario"],
@@ -66,6 +68,7 @@ def cell(folder):
             "refused": noise["refused"],
             "sources": sources(noise),
             "shipped": subopt(noise),
+            "pinocchio_1khz": torque,
         },
         "generator_queries": {
             "queries": base["evaluated"],
