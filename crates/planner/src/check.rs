@@ -98,10 +98,10 @@ impl Planner {
                 value: mu,
             });
         }
+        // A payload outside the trained range is the training-range check's (like a joint's: the
+        // optimal fallback answers it); a negative mass is no payload at all.
         let (pmin, pmax) = self.model.payload_range;
-        let tol = self.model.input_tolerance[2 * self.model.dof];
-        let slack = (self.settings.range_tolerance * (pmax - pmin)).max(tol);
-        if mu < pmin - slack || mu > pmax + slack || mu < 0.0 {
+        if mu < 0.0 {
             return Err(PlanError::PayloadRange {
                 value: mu,
                 min: pmin,

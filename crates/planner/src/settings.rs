@@ -32,7 +32,8 @@ pub struct PlanSettings {
     /// errors ([`PlanError::OutsideTrainingRange`]) instead of warnings. Default `false`.
     pub out_of_range_is_error: bool,
     /// Slack on the training range, as a fraction of each input's range (>= 0). Default 0.01.
-    /// The payload range is always a hard limit (with this slack).
+    /// The slack of an input is the larger of this fraction and the model's tolerance of that
+    /// input ([`crate::TrainedModel::input_tolerance`]). The payload is checked like the joints.
     pub range_tolerance: f64,
     /// Novelty measurement. Default [`NoveltyMode::KernelProxy`].
     pub novelty: NoveltyMode,

@@ -6,7 +6,7 @@ mod common;
 use common::*;
 use rayon::prelude::*;
 use tomp_planner::file::{self, FileError, ModelHeader};
-use tomp_planner::{PlanError, PlanSettings, Planner, TimeScaling, TrainedModel};
+use tomp_planner::{Fallback, PlanError, PlanSettings, Planner, Source, TimeScaling, TrainedModel};
 
 fn tmp(name: &str) -> std::path::PathBuf {
     std::env::temp_dir().join(format!(
@@ -362,11 +362,27 @@ fn bad_inputs_are_typed_errors() {
         ),
         "{e}"
     );
+    // A payload above the trained range is a query like a joint outside its range: the optimal
+    // fallback answers it and says why; without the fallback it is refused with the input named.
     let mut q = good.clone();
     q.payload = 5.0;
+    let out = planner.plan(&q).unwrap();
+    assert_eq!(out.source, Source::Optimal);
+    let reason = out.fallback_reason.as_deref().unwrap();
+    assert!(
+        reason.contains("payload") && reason.contains("[0, 4]"),
+        "{reason}"
+    );
+    let refusing = Planner::from_trained(model.clone())
+        .unwrap()
+        .with_settings(PlanSettings {
+            fallback: Fallback::Refuse,
+            ..PlanSettings::default()
+        })
+        .unwrap();
     assert!(matches!(
-        planner.plan(&q),
-        Err(PlanError::PayloadRange { .. })
+        refusing.plan(&q),
+        Err(PlanError::OutsideTrainingRange { index: 12, .. })
     ));
     q.payload = -0.5;
     assert!(matches!(

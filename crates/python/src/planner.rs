@@ -252,12 +252,14 @@ impl Planner {
     }
 
     /// plan(q_start, q_goal, payload=0.0) -> PlanOutput: the learned time-optimal motion from
-    /// `q_start` to `q_goal` (rad, (dof,) each) carrying `payload` kg (a float, or a tomp.Payload
-    /// without centre of mass and inertia). Every sample's torque is checked with the full
-    /// dynamics and the motion is slowed down if needed; a trajectory is never returned
-    /// unchecked. Runs without the GIL. Raises ValueError for bad input (length, NaN, outside the
-    /// joint limits or the trained payload range) and tomp.PlanningError when no admissible
-    /// trajectory exists within the allowed time scaling.
+    /// `q_start` to `q_goal` (rad, (dof,) each) carrying `payload`: a mass in kg, or a
+    /// tomp.Payload whose centre of mass and inertia the torque check uses. Every sample's
+    /// torque is checked with the full dynamics and the motion is slowed down if needed; a
+    /// trajectory is never returned unchecked. A query outside the model's training range
+    /// (joints or payload, beyond their tolerance) or too far from its data is solved by the
+    /// optimal planner instead (`source` "optimal", `fallback_reason` says why). Runs without the
+    /// GIL. Raises ValueError for bad input (length, NaN, outside the joint limits, a negative
+    /// mass) and tomp.PlanningError when no admissible trajectory exists.
     #[pyo3(signature = (q_start, q_goal, payload = None))]
     fn plan(
         &self,
@@ -442,7 +444,7 @@ impl Planner {
     }
 
     /// Trained payload masses (min, max) in kg; a plan outside (by more than the payload's
-    /// `input_tolerance` or 1 % of the range) is a ValueError.
+    /// `input_tolerance` or 1 % of the range) comes from the optimal fallback.
     #[getter]
     fn payload_range(&self) -> (f64, f64) {
         self.inner.model().payload_range

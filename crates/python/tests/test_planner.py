@@ -137,7 +137,11 @@ def test_bad_inputs_raise_value_error_with_the_rust_message(planner, queries):
     with pytest.raises(ValueError, match="not finite"):
         planner.plan(qs, qg, float("inf"))
     with pytest.raises(ValueError, match="outside the trained range"):
-        planner.plan(qs, qg, planner.payload_range[1] + 5.0)
+        planner.plan(qs, qg, -0.5)
+    # A payload above the trained range is answered like a joint outside its range: by the
+    # optimal fallback, which says why.
+    heavy = planner.plan(qs, qg, planner.payload_range[1] + 0.5)
+    assert heavy.source == "optimal" and "payload" in heavy.fallback_reason
     far = qs.copy()
     far[0] = 100.0
     with pytest.raises(ValueError, match="outside its limits"):
