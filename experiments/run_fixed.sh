@@ -16,13 +16,12 @@ $T generate --scenario $S --torque-scale 1.0 --out "$OUT/nominal-ds"
 # Models: M = 40 DMP basis functions per joint: the ground truth is on the fine transcription
 # ([generate] optimal = "fine"), whose sharper acceleration profiles the default 30 encode with 10 %
 # (median) acceleration error against 7 % with 40; measured on 100 of the test queries against IPOPT,
-# the shipped plans are 1.13 % slower with 30 and 0.90 % with 40 (EXPERIMENTS.md, session 5).
+# the shipped plans are 1.13 % slower with 30 and 0.90 % with 40 (EXPERIMENTS.md, fine ground truth).
 # m = 4,250 inducing points and k = 100 principal components plan as well as the paper's m = 8,500
-# with the 175 components the PCA tolerance keeps, at half the latency (BENCHMARKS.md, session 6).
-# --correct-targets 1.0 (session 11): every encoded training motion is first brought within the limits
-# at its own duration by the planner's corrections (0.705 -> 0.685 % from the IPOPT optimum). The
-# committed fixed.json has Fig. 2 from session 8's sweep (models without it); the rest is session 12's
-# planner on session 11's models.
+# with the 175 components the PCA tolerance keeps, at half the latency (BENCHMARKS.md, planner).
+# --correct-targets 1.0: every encoded training motion is first brought within the limits at its own
+# duration by the planner's corrections (0.705 -> 0.685 % from the IPOPT optimum). The committed
+# fixed.json (version 0.1.2) has Fig. 2 from an earlier sweep (models without it).
 M="--basis 40 --inducing 4250 --components 100 --correct-targets 1.0"
 [ -f "$OUT/fixed.tomp" ] || $T train --dataset "$OUT/ds" $M --out "$OUT/fixed.tomp"
 [ -f "$OUT/nominal.tomp" ] || $T train --dataset "$OUT/nominal-ds" $M --out "$OUT/nominal.tomp"
@@ -41,7 +40,7 @@ $T eval --scenario $S --model "$OUT/fixed.tomp" --nominal-model "$OUT/nominal.to
 $T eval --scenario $S --model "$OUT/fixed.tomp" --test-queries 200 --reference "$OUT/ref200.json" \
   --topp --json "$OUT/eval_topp.json"
 python3 tools/merge_eval.py "$OUT/eval.json" --topp "$OUT/eval_topp.json" \
-  --set 'ground_truth={"transcription": "fine", "intervals": 80, "jerk_penalty": 1e-08, "session": 12, "models_session": 11, "dmp_basis": 40, "inducing": 4250, "components": 100, "corrected_targets": 1.0}' \
+  --set 'ground_truth={"transcription": "fine", "intervals": 80, "jerk_penalty": 1e-08, "dmp_basis": 40, "inducing": 4250, "components": 100, "corrected_targets": 1.0}' \
   --out "$OUT/fixed.json"
 $T plots --eval "$OUT/fixed.json" --out "$OUT/plots"
 python3 tools/experiments_tables.py "$OUT/fixed.json"

@@ -15,10 +15,10 @@ T=${TOMP:-target/release/tomp}
 $T generate --scenario $S --out "$OUT/ds"
 # The IRB 1100's model size (M = 40 for the fine transcription, m = 4,250, k = 100): the UR5e
 # cell has 2/3 of its queries and the same input dimension.
-# Session 11: the encodings brought within the limits first (--correct-targets 1.0) and the
-# components chosen in each joint's decoded acceleration (--compression-metric acceleration): 2.02 ->
-# 1.76 % mean sub-optimality at the same GP size (Fig. 2 of the committed ur5e.json); with session 12's
-# planner 1.35 % (the rest of the committed ur5e.json).
+# The encodings brought within the limits first (--correct-targets 1.0) and the components chosen
+# in each joint's decoded acceleration (--compression-metric acceleration): 2.02 -> 1.76 % mean
+# sub-optimality at the same GP size (EXPERIMENTS.md, UR5e); the committed ur5e.json (version
+# 0.1.2) 1.35 %.
 M="--basis 40 --inducing 4250 --components 100 --correct-targets 1.0 --compression-metric acceleration"
 [ -f "$OUT/ur5e.tomp" ] || $T train --dataset "$OUT/ds" $M --out "$OUT/ur5e.tomp"
 # What limits the ground-truth motions, joint by joint (torque, speed), on 1,000 of them.
@@ -36,7 +36,7 @@ $T eval --scenario $S --model "$OUT/ur5e.tomp" --test-queries 200 --reference "$
   --topp --json "$OUT/eval_topp.json"
 python3 tools/merge_eval.py "$OUT/eval.json" --topp "$OUT/eval_topp.json" \
   --attach utilisation="$OUT/utilisation.json" \
-  --set 'ground_truth={"transcription": "fine", "intervals": 80, "jerk_penalty": 1e-08, "session": 12, "models_session": 11, "dmp_basis": 40, "inducing": 4250, "components": 100, "slowdown_ramp_s": 0.05, "corrected_targets": 1.0, "compression_metric": "acceleration"}' \
+  --set 'ground_truth={"transcription": "fine", "intervals": 80, "jerk_penalty": 1e-08, "dmp_basis": 40, "inducing": 4250, "components": 100, "slowdown_ramp_s": 0.05, "corrected_targets": 1.0, "compression_metric": "acceleration"}' \
   --out "$OUT/ur5e.json"
 $T plots --eval "$OUT/ur5e.json" --out "$OUT/plots"
 python3 tools/experiments_tables.py "$OUT/ur5e.json"

@@ -15,7 +15,26 @@ output, say) and --set adds literal JSON values (`ground_truth={"transcription":
 Every value comes from a file a command wrote; nothing is typed in by hand except --set's labels.
 """
 import json
+import os
+import subprocess
 import sys
+
+
+def written_by():
+    """The tomp version (the workspace's Cargo.toml) and the commit of the checkout that ran this."""
+    root = os.path.dirname(os.path.dirname(os.path.abspath(__file__)))
+    version = None
+    with open(os.path.join(root, "Cargo.toml")) as f:
+        for line in f:
+            if line.startswith("version"):
+                version = line.split("=", 1)[1].strip().strip('"')
+                break
+    try:
+        commit = subprocess.run(["git", "-C", root, "rev-parse", "HEAD"], capture_output=True, text=True,
+                                check=True).stdout.strip()
+    except (OSError, subprocess.CalledProcessError):
+        commit = None
+    return {"version": version, "commit": commit}
 
 
 def main(argv):
@@ -88,6 +107,7 @@ def main(argv):
             doc[k] = json.loads(v)
         except json.JSONDecodeError as e:
             sys.exit(f"--set {k}: not JSON ({e})")
+    doc["written_by"] = written_by()
     with open(out, "w") as f:
         json.dump(doc, f, indent=1)
         f.write("\n")

@@ -63,12 +63,10 @@ pub struct PlanSettings {
     /// capped at `(1 - 2e-3) qd_max` by the smallest weight change that keeps the end state
     /// ([`tomp_dmp3::Dmp::keep_within`]); the distance is covered in the same time, so the speed
     /// rises elsewhere and the torque check that follows decides. Larger overshoots are left to
-    /// the time scaling. Default 0.5. Measured on the 2,025 test queries of each shipped model
-    /// (session 12; 0.15 before): 85 of the UR5e cell's plans and 25 of the 4.1 model's overshoot
-    /// by more than 15 % and were prolonged by it; corrected, the UR5e mean sub-optimality goes
-    /// from 1.739 to 1.344 % (q26 33.1 -> 3.9 %; 7 longer, q637 10.1 -> 26.6 %), the 4.1 model's
-    /// from 0.844 to 0.797 % (0.685 -> 0.687 % against IPOPT on the first 100); 0.4 and 1 give
-    /// the same plans; instructions +1.1 % (UR5e, first 300), the slowest plans unchanged.
+    /// the time scaling. Default 0.5: predictions of the shipped models overshoot a speed limit
+    /// by up to tens of percent, and prolonging a whole motion by such an overshoot costs more
+    /// than the correction (BENCHMARKS.md, "The speed correction's range"); 0.4 and 1 give the
+    /// same plans.
     #[serde(default = "max_speed_correction")]
     pub max_speed_correction: f64,
     /// Largest relative torque excess over the time-scaling goal (`1 + torque_margin`, or
