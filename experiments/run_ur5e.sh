@@ -1,5 +1,5 @@
 #!/bin/bash
-# The UR5e cell (issue 16): scenario 4.1's experiment on a UR5e, end to end, as recorded in
+# The UR5e cell: scenario 4.1's experiment on a UR5e, end to end, as recorded in
 # EXPERIMENTS.md. Every step is resumable: rerun the script after an interruption and finished
 # work is kept. OUT defaults to runs/ur5e (not committed).
 set -euo pipefail
