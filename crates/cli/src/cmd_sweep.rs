@@ -25,6 +25,10 @@ pub struct SweepArgs {
     /// Seed of the test queries.
     #[arg(long, default_value_t = 12345)]
     pub seed: u64,
+    /// Measurement noise on every start joint (rad), as `tomp eval --start-noise`: with the same
+    /// seed and noise the sweep's test queries are the evaluation's.
+    #[arg(long, value_name = "RAD", default_value_t = tomp_pipeline::eval::DEFAULT_START_NOISE)]
+    pub start_noise: f64,
     /// Output JSON (resumed when it exists).
     #[arg(long)]
     pub out: PathBuf,
@@ -86,6 +90,7 @@ pub fn run(a: &SweepArgs) -> Result<()> {
         reference: a.reference.clone(),
         test_queries: a.test_queries,
         seed: a.seed,
+        start_noise: a.start_noise,
         out: a.out.clone(),
         counts: a.counts.clone(),
         methods: a.methods.clone(),

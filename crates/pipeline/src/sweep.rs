@@ -14,7 +14,7 @@
 
 use crate::dataset::Dataset;
 use crate::error::{Context, PipelineError, Result, bail};
-use crate::eval::{Row, plan_references, references, row_of, test_queries};
+use crate::eval::{Row, perturb_starts, plan_references, references, row_of, test_queries};
 use crate::progress::Progress;
 use crate::scenario::Loaded;
 use crate::{
@@ -38,6 +38,10 @@ pub struct SweepConfig {
     pub test_queries: usize,
     /// Seed of the test queries.
     pub seed: u64,
+    /// Measurement noise on the test queries' start joints (rad), as the evaluation's
+    /// [`crate::eval::EvalOptions::start_noise`]: the same seed and noise give the evaluation's
+    /// queries, so both share one reference cache.
+    pub start_noise: f64,
     /// Output JSON, written after every model and resumed when it exists.
     pub out: PathBuf,
     /// Sample counts per box.
@@ -193,7 +197,9 @@ pub fn sweep(l: &Loaded, a: &SweepConfig, progress: &dyn Progress) -> Result<Swe
         }
         None => None,
     };
-    let queries = test_queries(l, a.test_queries, a.seed)?;
+    let exact = test_queries(l, a.test_queries, a.seed)?;
+    let (lower, upper) = (&l.model.lower[..d], &l.model.upper[..d]);
+    let queries = perturb_starts(&exact, lower, upper, a.start_noise, a.seed);
     let refs = references(l, &queries, a.seed, Some(&a.reference), progress)?;
 
     let mut sweep: Sweep = if a.out.exists() {
