@@ -41,8 +41,16 @@ cell() {
   $T eval --scenario "$scenario" --model "$dir/$name.tomp" --queries "$dir/indep.csv" \
     --reference "$dir/ref-indep.json" --json "$dir/eval-indep.json"
 }
-cell fixed fixtures/scenarios/fixed.toml fixtures/robots/irb1100_4_058.urdf \
-  "--basis 40 --inducing 4250 --components 100 --correct-targets 1.0"
-cell ur5e fixtures/scenarios/ur5e.toml fixtures/robots/ur5e.urdf \
-  "--basis 40 --inducing 4250 --components 100 --correct-targets 1.0 --compression-metric acceleration"
-python3 tools/measured_starts_summary.py "$OUT/fixed" "$OUT/ur5e" --out experiments/measured_starts.json
+# CELLS picks the cells (default both); the summary is written once both are there.
+for c in ${CELLS:-fixed ur5e}; do
+  case $c in
+    fixed) cell fixed fixtures/scenarios/fixed.toml fixtures/robots/irb1100_4_058.urdf \
+      "--basis 40 --inducing 4250 --components 100 --correct-targets 1.0" ;;
+    ur5e) cell ur5e fixtures/scenarios/ur5e.toml fixtures/robots/ur5e.urdf \
+      "--basis 40 --inducing 4250 --components 100 --correct-targets 1.0 --compression-metric acceleration" ;;
+    *) echo "unknown cell $c (fixed, ur5e)" >&2; exit 2 ;;
+  esac
+done
+if [ -f "$OUT/fixed/eval-indep.json" ] && [ -f "$OUT/ur5e/eval-indep.json" ]; then
+  python3 tools/measured_starts_summary.py "$OUT/fixed" "$OUT/ur5e" --out experiments/measured_starts.json
+fi
