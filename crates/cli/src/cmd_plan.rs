@@ -3,9 +3,11 @@
 use crate::cmd_dynamics::{JointList, parse_list, parse_vec3};
 use anyhow::{Context, Result, bail};
 use std::io::Write;
-use std::path::PathBuf;
-use tomp_dynamics::Data;
-use tomp_planner::{Fallback, PlanInput, PlanSettings, Planner, Source, Trajectory};
+use std::path::{Path, PathBuf};
+use tomp_planner::{
+    Fallback, FollowJointTrajectoryGoal, MAX_RESAMPLE_RATE_HZ, PlanInput, PlanSettings, Planner,
+    Source, Trajectory, check_rate,
+};
 
 /// `tomp plan`.
 #[derive(clap::Args, Debug)]
@@ -35,35 +37,189 @@ pub struct PlanArgs {
     pub no_fallback: bool,
     /// Resample the written trajectory at this rate (Hz) from the planned samples (quintic
     /// interpolation, torques recomputed with the exact model), e.g. a controller's 1000.
-    #[arg(long)]
+    #[arg(long, allow_negative_numbers = true)]
     pub rate: Option<f64>,
-    /// Write the trajectory: `.csv` (t, q, qd, qdd, tau per joint) or `.json` (the whole output).
+    /// Write the trajectory: `.csv` (t, q, qd, qdd, tau per joint), `.json` (the whole output)
+    /// or `.yaml`/`.yml` (a ROS 2 `control_msgs/action/FollowJointTrajectory` goal, for `ros2
+    /// action send_goal`). Written only when the whole command succeeded.
     #[arg(long)]
     pub out: Option<PathBuf>,
+    /// What to print on stdout: `summary` (default), or `follow-joint-trajectory`: the YAML
+    /// goal of `--out traj.yaml` (the summary then goes to stderr).
+    #[arg(long, value_enum, default_value_t = Format::Summary)]
+    pub format: Format,
+    /// Fill each FollowJointTrajectory point's `effort` with the checked torque (N·m; default:
+    /// empty, as a position/velocity-controlled joint_trajectory_controller requires).
+    #[arg(long)]
+    pub with_effort: bool,
+}
+
+/// What `tomp plan` prints on stdout.
+#[derive(clap::ValueEnum, Clone, Copy, Debug, PartialEq, Eq)]
+pub enum Format {
+    /// The plan's summary lines.
+    Summary,
+    /// The plan as the YAML of a ROS 2 FollowJointTrajectory goal.
+    FollowJointTrajectory,
+}
+
+/// The file kinds `--out` writes, by extension.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+enum OutKind {
+    Csv,
+    Json,
+    Yaml,
+}
+
+impl OutKind {
+    fn of(p: &Path) -> Result<OutKind> {
+        let ext = p.extension().and_then(|e| e.to_str()).unwrap_or("");
+        Ok(match ext {
+            "csv" => OutKind::Csv,
+            "json" => OutKind::Json,
+            "yaml" | "yml" => OutKind::Yaml,
+            other => bail!(
+                "--out {}: extension {other:?}, expected .csv, .json or .yaml",
+                p.display()
+            ),
+        })
+    }
+}
+
+/// Every argument that can be checked without planning, checked before any work: the output
+/// kind and folder, the rate, the payload, `--with-effort`'s output.
+fn check_args(a: &PlanArgs) -> Result<Option<OutKind>> {
+    let kind = match &a.out {
+        None => None,
+        Some(p) => {
+            let kind = OutKind::of(p)?;
+            let dir = folder_of(p);
+            if !dir.is_dir() {
+                bail!(
+                    "--out {}: folder {} does not exist",
+                    p.display(),
+                    dir.display()
+                );
+            }
+            Some(kind)
+        }
+    };
+    if let Some(rate) = a.rate {
+        check_rate(rate).map_err(|_| {
+            anyhow::anyhow!("--rate {rate}: must be a rate in Hz in (0, {MAX_RESAMPLE_RATE_HZ}]")
+        })?;
+    }
+    if !(a.payload_mass.is_finite() && a.payload_mass >= 0.0) {
+        bail!(
+            "--payload-mass {}: must be a finite mass >= 0 kg",
+            a.payload_mass
+        );
+    }
+    if let Some(v) = &a.payload_inertia
+        && v.len() != 6
+    {
+        bail!(
+            "--payload-inertia needs 6 values IXX,IYY,IZZ,IXY,IXZ,IYZ, got {}",
+            v.len()
+        );
+    }
+    if a.with_effort && kind != Some(OutKind::Yaml) && a.format != Format::FollowJointTrajectory {
+        bail!(
+            "--with-effort fills the FollowJointTrajectory goal: give --out *.yaml or --format follow-joint-trajectory"
+        );
+    }
+    Ok(kind)
+}
+
+/// The folder a file is written in (`.` for a bare file name).
+fn folder_of(p: &Path) -> &Path {
+    match p.parent() {
+        Some(d) if !d.as_os_str().is_empty() => d,
+        _ => Path::new("."),
+    }
+}
+
+/// Writes `bytes` to `path` through a temporary file in the same folder renamed at the end, so
+/// that `path` is either the whole new content or untouched.
+fn write_whole(path: &Path, bytes: &[u8]) -> Result<()> {
+    let name = path
+        .file_name()
+        .with_context(|| format!("--out {}: not a file name", path.display()))?;
+    let tmp = folder_of(path).join(format!(
+        ".{}.{}.tmp",
+        name.to_string_lossy(),
+        std::process::id()
+    ));
+    let written = std::fs::File::create(&tmp)
+        .and_then(|mut f| {
+            f.write_all(bytes)?;
+            f.sync_all()
+        })
+        .and_then(|()| std::fs::rename(&tmp, path));
+    if let Err(e) = written {
+        let _ = std::fs::remove_file(&tmp);
+        return Err(e).with_context(|| format!("writing {}", path.display()));
+    }
+    Ok(())
+}
+
+/// The trajectory as CSV: a header `t,q1..,qd1..,qdd1..,tau1..` and one row per sample.
+fn csv(tr: &Trajectory) -> String {
+    let d = tr.dof;
+    let mut head = vec!["t".to_string()];
+    for k in ["q", "qd", "qdd", "tau"] {
+        head.extend((1..=d).map(|j| format!("{k}{j}")));
+    }
+    let mut s = head.join(",");
+    s.push('\n');
+    for k in 0..tr.len() {
+        let mut row = vec![format!("{:e}", tr.times[k])];
+        for v in [&tr.q, &tr.qd, &tr.qdd, &tr.tau] {
+            row.extend(v[k * d..(k + 1) * d].iter().map(|x| format!("{x:e}")));
+        }
+        s.push_str(&row.join(","));
+        s.push('\n');
+    }
+    s
 }
 
 /// Runs `tomp plan`.
 pub fn run(a: &PlanArgs) -> Result<()> {
+    let kind = check_args(a)?;
     let mut planner =
         Planner::load(&a.model).with_context(|| format!("loading {}", a.model.display()))?;
+    let dof = planner.model().dof;
+    for (name, q) in [("--q-start", &a.q_start), ("--q-goal", &a.q_goal)] {
+        if q.len() != dof {
+            bail!(
+                "{name} has {} values, the model's robot has {dof} joints",
+                q.len()
+            );
+        }
+    }
     if a.no_fallback {
         planner = planner.with_settings(PlanSettings {
             fallback: Fallback::Refuse,
             ..PlanSettings::default()
         })?;
     }
-    let inertia = match &a.payload_inertia {
-        None => None,
-        Some(v) if v.len() == 6 => Some([v[0], v[1], v[2], v[3], v[4], v[5]]),
-        Some(v) => bail!(
-            "--payload-inertia needs 6 values IXX,IYY,IZZ,IXY,IXZ,IYZ, got {}",
-            v.len()
-        ),
-    };
+    let inertia = a
+        .payload_inertia
+        .as_ref()
+        .map(|v| [v[0], v[1], v[2], v[3], v[4], v[5]]);
     let input = PlanInput {
         payload_com: a.payload_com,
         payload_inertia: inertia,
         ..PlanInput::new(a.q_start.clone(), a.q_goal.clone(), a.payload_mass)
+    };
+    // With the goal on stdout, the summary goes to stderr.
+    let yaml_stdout = a.format == Format::FollowJointTrajectory;
+    let say = |line: String| {
+        if yaml_stdout {
+            eprintln!("{line}");
+        } else {
+            println!("{line}");
+        }
     };
     // The first plan warms caches; a learned plan is reported from the second, like a
     // controller's steady state.
@@ -79,8 +235,8 @@ pub fn run(a: &PlanArgs) -> Result<()> {
             out.fallback_reason.as_deref().unwrap_or("?")
         ),
     };
-    println!("source: {source}");
-    println!(
+    say(format!("source: {source}"));
+    say(format!(
         "duration {:.4} s (predicted {:.4} s, local slow-down x{:.4} in {} segments, time scaling {:.4}), peak torque utilisation {:.3} (joint {}), peak velocity utilisation {:.3}, novelty {:.3}, {:.0} us{}",
         out.duration,
         out.predicted_duration,
@@ -97,104 +253,42 @@ pub fn run(a: &PlanArgs) -> Result<()> {
         } else {
             format!("; warnings: {:?}", out.warnings)
         }
-    );
+    ));
     if let Some(rate) = a.rate {
-        if !(rate.is_finite() && rate > 0.0 && rate <= 1e5) {
-            bail!("--rate {rate}: must be a rate in Hz in (0, 100000]");
-        }
-        let (tr, peak) = resample(&planner, &input, &out.trajectory, rate)?;
-        println!(
+        let tr = planner.resample(&input, &out.trajectory, rate)?;
+        let peak = tr.peak_torque_utilization(planner.torque_limits());
+        say(format!(
             "resampled at {rate} Hz: {} samples, peak torque utilisation {peak:.4} (exact friction)",
             tr.len()
-        );
+        ));
         out.trajectory = tr;
     }
-    if let Some(p) = &a.out {
-        let ext = p.extension().and_then(|e| e.to_str()).unwrap_or("");
-        let mut f = std::io::BufWriter::new(
-            std::fs::File::create(p).with_context(|| format!("creating {}", p.display()))?,
-        );
-        match ext {
-            "json" => {
+    let goal = if kind == Some(OutKind::Yaml) || yaml_stdout {
+        let names = &planner.robot().joint_names;
+        let goal =
+            FollowJointTrajectoryGoal::from_trajectory(&out.trajectory, names, a.with_effort)?;
+        Some(goal.to_yaml())
+    } else {
+        None
+    };
+    if let (Some(p), Some(kind)) = (&a.out, kind) {
+        let bytes = match kind {
+            OutKind::Json => {
                 let mut v = serde_json::to_value(&out)?;
                 v["friction_model"] = "exact: viscous + Coulomb, sign(0) = 0".into();
                 v["check_rate_hz"] = (1.0 / planner.model().dt).into();
                 v["sample_rate_hz"] = (1.0 / out.trajectory.dt).into();
-                serde_json::to_writer(&mut f, &v)?
+                serde_json::to_vec(&v)?
             }
-            "csv" => {
-                let tr = &out.trajectory;
-                let d = tr.dof;
-                let mut head = vec!["t".to_string()];
-                for k in ["q", "qd", "qdd", "tau"] {
-                    head.extend((1..=d).map(|j| format!("{k}{j}")));
-                }
-                writeln!(f, "{}", head.join(","))?;
-                for k in 0..tr.len() {
-                    let mut row = vec![format!("{:e}", tr.times[k])];
-                    for v in [&tr.q, &tr.qd, &tr.qdd, &tr.tau] {
-                        row.extend(v[k * d..(k + 1) * d].iter().map(|x| format!("{x:e}")));
-                    }
-                    writeln!(f, "{}", row.join(","))?;
-                }
-            }
-            other => bail!(
-                "--out {}: extension {other:?}, expected .csv or .json",
-                p.display()
-            ),
-        }
-        f.flush()?;
+            OutKind::Csv => csv(&out.trajectory).into_bytes(),
+            OutKind::Yaml => goal.clone().unwrap_or_default().into_bytes(),
+        };
+        write_whole(p, &bytes)?;
+    }
+    if let (true, Some(yaml)) = (yaml_stdout, &goal) {
+        let mut stdout = std::io::stdout().lock();
+        stdout.write_all(yaml.as_bytes())?;
+        stdout.flush()?;
     }
     Ok(())
-}
-
-/// The trajectory at `rate` Hz (quintic interpolation of the planned samples, as
-/// [`Trajectory::at_time`]), torques recomputed with the exact model and the query's payload;
-/// returns it with its peak torque utilisation.
-fn resample(
-    planner: &Planner,
-    input: &PlanInput,
-    tr: &Trajectory,
-    rate: f64,
-) -> Result<(Trajectory, f64)> {
-    let d = tr.dof;
-    let mut model = planner.robot().clone();
-    model.set_payload(&planner.payload_of(input)?)?;
-    let mut data = Data::new(&model);
-    let dt = 1.0 / rate;
-    let t_f = tr.duration();
-    let n = (t_f / dt - 1e-9).ceil().max(0.0) as usize;
-    let mut out = Trajectory {
-        dof: d,
-        dt,
-        ..Trajectory::default()
-    };
-    let (mut q, mut qd, mut qdd) = (vec![0.0; d], vec![0.0; d], vec![0.0; d]);
-    let mut peak = 0.0f64;
-    for k in 0..=n {
-        let t = (k as f64 * dt).min(t_f);
-        tr.at_time_into(t, &mut q, &mut qd, &mut qdd);
-        let tau = tomp_dynamics::rnea(&model, &mut data, &q, &qd, &qdd);
-        for (t, lim) in tau.iter().zip(planner.torque_limits()) {
-            peak = peak.max(t.abs() / lim);
-        }
-        out.times.push(t);
-        out.q.extend_from_slice(&q);
-        out.qd.extend_from_slice(&qd);
-        out.qdd.extend_from_slice(&qdd);
-        out.tau.extend_from_slice(tau);
-    }
-    // Jerk of the interpolant by differences of the resampled accelerations.
-    let k = out.times.len();
-    out.jerk = vec![0.0; out.q.len()];
-    for i in 0..k {
-        let (a, b) = (i.saturating_sub(1), (i + 1).min(k - 1));
-        if b > a {
-            let h = out.times[b] - out.times[a];
-            for j in 0..d {
-                out.jerk[i * d + j] = (out.qdd[b * d + j] - out.qdd[a * d + j]) / h;
-            }
-        }
-    }
-    Ok((out, peak))
 }

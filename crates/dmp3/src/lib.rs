@@ -356,6 +356,9 @@ mod grid;
 mod limits;
 mod model;
 pub mod profiles;
+#[cfg(doctest)]
+#[doc = include_str!("../README.md")]
+mod readme {}
 mod settings;
 mod types;
 pub mod warp;

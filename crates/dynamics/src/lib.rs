@@ -150,6 +150,9 @@ mod error;
 pub mod ik;
 mod kinematics;
 mod model;
+#[cfg(doctest)]
+#[doc = include_str!("../README.md")]
+mod readme {}
 mod spatial;
 mod urdf;
 

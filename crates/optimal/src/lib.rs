@@ -217,6 +217,9 @@ mod batch;
 mod dynamics;
 mod error;
 mod model;
+#[cfg(doctest)]
+#[doc = include_str!("../README.md")]
+mod readme {}
 mod reduced;
 mod settings;
 mod solver;

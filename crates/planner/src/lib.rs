@@ -126,6 +126,12 @@ mod info;
 mod io;
 mod model;
 mod planner;
+#[cfg(doctest)]
+#[doc = include_str!("../README.md")]
+mod readme {}
+mod resample;
+mod ros;
+mod ros_yaml;
 pub mod scaling;
 mod settings;
 mod slowdown;
@@ -138,6 +144,9 @@ pub use info::{InputInfo, ModelInfo};
 pub use io::{PlanInput, PlanOutput, PlanWork, Source, Warnings};
 pub use model::{OutputBasis, RobotSpec, TrainedModel, fixed_inputs, input_name};
 pub use planner::{PlanScratch, Planner};
+pub use resample::{MAX_RESAMPLE_RATE_HZ, check_rate};
+pub use ros::{FollowJointTrajectoryGoal, JointTrajectory, JointTrajectoryPoint, RosDuration};
+pub use ros_yaml::yaml_float;
 pub use settings::{Fallback, NoveltyMode, PlanSettings, TimeScaling};
 pub use targets::TargetCorrection;
 pub use trajectory::{State, Trajectory};

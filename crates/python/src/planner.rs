@@ -1,7 +1,7 @@
 //! `tomp.Planner`, `tomp.PlanOutput`, `tomp.Trajectory`: the learned planner.
 
 use crate::arrays::{Cached1, Cached2, StateArrays, any_array, shaped, vec1, vector_unchecked};
-use crate::convert::{overlay, settings_dict};
+use crate::convert::{from_json, overlay, settings_dict};
 use crate::dmp3::Primitive;
 use crate::errors::{catch, panicked, plan_err};
 use crate::optimal::times_arg;
@@ -13,7 +13,7 @@ use pyo3::types::{PyDict, PyList};
 use rayon::prelude::*;
 use std::sync::{Arc, Mutex};
 use std::time::Instant;
-use tomp_planner::{PlanError, PlanInput, PlanScratch, PlanSettings};
+use tomp_planner::{FollowJointTrajectoryGoal, PlanError, PlanInput, PlanScratch, PlanSettings};
 
 /// The payload argument of `plan`: a mass in kg (a point mass where the training data had the
 /// payload), or a `tomp.Payload` whose centre of mass and inertia the planner's checks then use
@@ -215,6 +215,16 @@ fn batch_inputs(queries: &Bound<'_, PyAny>, dof: usize) -> PyResult<Vec<PlanInpu
     Ok(out)
 }
 
+impl Planner {
+    /// What a trajectory planned for `input` keeps to resample itself.
+    fn origin(&self, input: PlanInput) -> Arc<Origin> {
+        Arc::new(Origin {
+            planner: Arc::clone(&self.inner),
+            input,
+        })
+    }
+}
+
 #[pymethods]
 impl Planner {
     /// Planner.load(path, settings=None): loads a model file (`tomp train` or `tomp demo`).
@@ -274,7 +284,7 @@ impl Planner {
             .detach(|| catch(|| plan_pooled(p, pool, &input)))
             .map_err(panicked)?
             .map_err(plan_err)?;
-        PlanOutput::new(py, out)
+        PlanOutput::new(py, out, self.origin(input))
     }
 
     /// plan_batch(queries, return_exceptions=False, threads=None) -> list[PlanOutput]
@@ -294,12 +304,12 @@ impl Planner {
         threads: Option<usize>,
     ) -> PyResult<Bound<'py, PyList>> {
         let inputs = batch_inputs(queries, self.inner.model().dof)?;
-        let (p, pool) = (&*self.inner, &*self.pool);
+        let (p, pool, batch) = (&*self.inner, &*self.pool, &inputs);
         let results = py
             .detach(|| {
                 catch(|| {
                     let work = || {
-                        inputs
+                        batch
                             .par_iter()
                             .map_init(
                                 || Borrowed {
@@ -331,9 +341,12 @@ impl Planner {
             .map_err(|e| PyValueError::new_err(format!("threads: {e}")))?;
         let list = PyList::empty(py);
         let mut first_err: Option<PyErr> = None;
-        for (i, r) in results.into_iter().enumerate() {
+        for (i, (r, input)) in results.into_iter().zip(inputs).enumerate() {
             match r {
-                Ok(out) => list.append(Py::new(py, PlanOutput::new(py, out)?)?)?,
+                Ok(out) => {
+                    let out = PlanOutput::new(py, out, self.origin(input))?;
+                    list.append(Py::new(py, out)?)?
+                }
                 Err(e) => {
                     let e = plan_err(e);
                     let e = PyErr::from_type(e.get_type(py), format!("query {i}: {}", e.value(py)));
@@ -533,12 +546,16 @@ pub struct PlanOutput {
 }
 
 impl PlanOutput {
-    fn new(py: Python<'_>, mut out: tomp_planner::PlanOutput) -> PyResult<PlanOutput> {
+    fn new(
+        py: Python<'_>,
+        mut out: tomp_planner::PlanOutput,
+        origin: Arc<Origin>,
+    ) -> PyResult<PlanOutput> {
         let dof = out.trajectory.dof;
         let traj = std::mem::take(&mut out.trajectory);
         Ok(PlanOutput {
             out,
-            trajectory: Py::new(py, Trajectory::new(traj))?,
+            trajectory: Py::new(py, Trajectory::new(traj, origin))?,
             dof,
         })
     }
@@ -715,6 +732,13 @@ impl PlanOutput {
     }
 }
 
+/// Where a trajectory comes from: the planner and the query (its payload), which resampling
+/// needs for the torques, and the joint names of the planner's robot.
+struct Origin {
+    planner: Arc<tomp_planner::Planner>,
+    input: PlanInput,
+}
+
 /// A planned trajectory sampled at the control rate: sample k at `times[k]` (k dt, the last
 /// exactly at the duration); `q`, `qd`, `qdd`, `jerk`, `tau` are read-only (K, dof) float64
 /// arrays, made on first access and cached.
@@ -723,14 +747,16 @@ pub struct Trajectory {
     inner: tomp_planner::Trajectory,
     cache: [Cached2; 5],
     times: Cached1,
+    origin: Arc<Origin>,
 }
 
 impl Trajectory {
-    fn new(inner: tomp_planner::Trajectory) -> Trajectory {
+    fn new(inner: tomp_planner::Trajectory, origin: Arc<Origin>) -> Trajectory {
         Trajectory {
             inner,
             cache: Default::default(),
             times: Cached1::default(),
+            origin,
         }
     }
 }
@@ -747,6 +773,47 @@ impl Trajectory {
     #[getter]
     fn dt(&self) -> f64 {
         self.inner.dt
+    }
+
+    /// Joint names of the robot's URDF chain, base to tip (dof,).
+    #[getter]
+    fn joint_names(&self) -> Vec<String> {
+        self.origin.planner.robot().joint_names.clone()
+    }
+
+    /// resample(rate_hz) -> Trajectory: this trajectory at `rate_hz` (e.g. a controller's 250
+    /// or 1000): sample k at min(k / rate_hz, duration), the last at the duration. Positions,
+    /// velocities and accelerations by quintic Hermite interpolation of the samples, torques
+    /// recomputed by full RNEA with the plan's payload, jerks by differences; exactly what
+    /// `tomp plan --rate` writes. Raises ValueError unless 0 < rate_hz <= 1e5.
+    fn resample(&self, py: Python<'_>, rate_hz: f64) -> PyResult<Trajectory> {
+        let o = &*self.origin;
+        let tr = &self.inner;
+        let re = py
+            .detach(|| catch(|| o.planner.resample(&o.input, tr, rate_hz)))
+            .map_err(panicked)?
+            .map_err(plan_err)?;
+        Ok(Trajectory::new(re, Arc::clone(&self.origin)))
+    }
+
+    /// to_follow_joint_trajectory(with_effort=False) -> dict: the goal of a ROS 2
+    /// `control_msgs/action/FollowJointTrajectory` action, structured as the YAML of
+    /// `tomp plan --out traj.yaml`: {"trajectory": {"joint_names": [...], "points": [{
+    /// "positions", "velocities", "accelerations", "effort": lists of floats,
+    /// "time_from_start": {"sec": int, "nanosec": int}}, ...]}}, one point per sample (resample
+    /// first for another rate). `effort` holds the checked torque with `with_effort`, else is
+    /// empty. The last point is at rest (velocities and accelerations exactly 0).
+    #[pyo3(signature = (with_effort = false))]
+    fn to_follow_joint_trajectory<'py>(
+        &self,
+        py: Python<'py>,
+        with_effort: bool,
+    ) -> PyResult<Bound<'py, PyAny>> {
+        let names = &self.origin.planner.robot().joint_names;
+        let goal = FollowJointTrajectoryGoal::from_trajectory(&self.inner, names, with_effort)
+            .map_err(plan_err)?;
+        let v = serde_json::to_value(&goal).map_err(|e| PyValueError::new_err(e.to_string()))?;
+        from_json(py, &v)
     }
 
     /// Duration (s): the time of the last sample.

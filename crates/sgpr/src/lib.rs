@@ -89,6 +89,9 @@ mod linalg;
 mod objective;
 mod optimize;
 mod predict;
+#[cfg(doctest)]
+#[doc = include_str!("../README.md")]
+mod readme {}
 mod sparse;
 
 pub use data::{Hyperparameters, Samples, Standardizer};

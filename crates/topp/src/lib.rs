@@ -102,6 +102,9 @@ mod error;
 mod grid;
 mod jerk;
 mod path;
+#[cfg(doctest)]
+#[doc = include_str!("../README.md")]
+mod readme {}
 mod settings;
 mod solver;
 mod trajectory;

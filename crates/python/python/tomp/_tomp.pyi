@@ -234,6 +234,9 @@ class Trajectory:
     def dt(self) -> float:
         """Control period (s)."""
     @property
+    def joint_names(self) -> list[str]:
+        """Joint names of the robot's URDF chain, base to tip (dof,)."""
+    @property
     def duration(self) -> float:
         """Time of the last sample (s)."""
     @property
@@ -256,6 +259,16 @@ class Trajectory:
         """Joint torques by full RNEA for the requested payload (N·m), (K, dof)."""
     def at_time(self, t: float | ArrayLike) -> State:
         """State (q, qd, qdd) at time t by quintic Hermite interpolation of the samples."""
+    def resample(self, rate_hz: float) -> Trajectory:
+        """This trajectory at `rate_hz` (what `tomp plan --rate` writes): sample k at
+        min(k / rate_hz, duration), torques recomputed with the plan's payload. Raises
+        ValueError unless 0 < rate_hz <= 1e5."""
+    def to_follow_joint_trajectory(self, with_effort: bool = False) -> dict[str, Any]:
+        """The goal of a ROS 2 control_msgs/action/FollowJointTrajectory, structured as the
+        YAML of `tomp plan --out traj.yaml`: {"trajectory": {"joint_names": [...], "points":
+        [{"positions", "velocities", "accelerations", "effort": list[float],
+        "time_from_start": {"sec": int, "nanosec": int}}, ...]}}, one point per sample, the
+        last at rest; `effort` is the checked torque with `with_effort`, else empty."""
     def __len__(self) -> int: ...
 
 class PlanOutput:

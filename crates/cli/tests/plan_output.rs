@@ -1,0 +1,266 @@
+//! `tomp plan`'s outputs: the FollowJointTrajectory goal (file and stdout) against the CSV of the
+//! same resampled plan, and arguments checked before any work, a failed command leaving no file.
+//! The model is the IRB 1100 stand-in of `crates/planner/tests/data`, queried between the centres
+//! of its two joint-space boxes (a learned plan in well under a millisecond).
+
+use std::path::{Path, PathBuf};
+use std::process::Command;
+
+const Q_START: &str = "-0.6,0.2,0.1,0.0,0.5,0.0";
+const Q_GOAL: &str = "0.6,0.4,-0.1,0.3,0.3,0.5";
+
+fn model() -> String {
+    PathBuf::from(env!("CARGO_MANIFEST_DIR"))
+        .join("../planner/tests/data/irb1100_standin.tomp")
+        .to_str()
+        .unwrap()
+        .to_string()
+}
+
+/// `tomp plan` of the test query (2 kg) with `extra` arguments: (success, stdout, stderr).
+fn plan(extra: &[&str]) -> (bool, String, String) {
+    plan_carrying("2", extra)
+}
+
+/// [`plan`] with another payload mass (kg).
+fn plan_carrying(mass: &str, extra: &[&str]) -> (bool, String, String) {
+    let m = model();
+    let mut args = vec![
+        "plan",
+        "--model",
+        &m,
+        "--q-start",
+        Q_START,
+        "--q-goal",
+        Q_GOAL,
+        "--payload-mass",
+        mass,
+    ];
+    args.extend_from_slice(extra);
+    let out = Command::new(env!("CARGO_BIN_EXE_tomp"))
+        .args(&args)
+        .output()
+        .expect("tomp runs");
+    (
+        out.status.success(),
+        String::from_utf8_lossy(&out.stdout).into_owned(),
+        String::from_utf8_lossy(&out.stderr).into_owned(),
+    )
+}
+
+fn scratch(name: &str) -> PathBuf {
+    let dir = std::env::temp_dir().join(format!("tomp-plan-output-{name}-{}", std::process::id()));
+    let _ = std::fs::remove_dir_all(&dir);
+    std::fs::create_dir_all(&dir).unwrap();
+    dir
+}
+
+fn files(dir: &Path) -> Vec<String> {
+    let mut v: Vec<String> = std::fs::read_dir(dir)
+        .unwrap()
+        .map(|e| e.unwrap().file_name().to_string_lossy().into_owned())
+        .collect();
+    v.sort();
+    v
+}
+
+fn floats(list: &str) -> Vec<f64> {
+    let inner = list.trim().trim_start_matches('[').trim_end_matches(']');
+    if inner.trim().is_empty() {
+        return vec![];
+    }
+    inner
+        .split(',')
+        .map(|x| x.trim().parse().unwrap())
+        .collect()
+}
+
+/// One point of the goal YAML as `tomp plan` writes it.
+#[derive(Debug, Default)]
+struct Point {
+    positions: Vec<f64>,
+    velocities: Vec<f64>,
+    accelerations: Vec<f64>,
+    effort: Vec<f64>,
+    sec: i64,
+    nanosec: i64,
+}
+
+/// Reads back the layout `tomp plan` writes (one key per line), not YAML in general.
+fn read_goal(yaml: &str) -> (Vec<String>, Vec<Point>) {
+    let mut names = vec![];
+    let mut points: Vec<Point> = vec![];
+    let mut lines = yaml.lines();
+    assert_eq!(lines.next(), Some("trajectory:"));
+    for line in lines {
+        let (key, value) = line
+            .trim_start_matches([' ', '-'])
+            .split_once(": ")
+            .unwrap_or((line.trim(), ""));
+        if line.starts_with("  - ") {
+            points.push(Point::default());
+        }
+        match key {
+            "joint_names" => {
+                let inner = value.trim_start_matches('[').trim_end_matches(']');
+                names = inner
+                    .split(", ")
+                    .map(|s| s.trim_matches('"').to_string())
+                    .collect();
+            }
+            "points:" | "points" => {}
+            "positions" => points.last_mut().unwrap().positions = floats(value),
+            "velocities" => points.last_mut().unwrap().velocities = floats(value),
+            "accelerations" => points.last_mut().unwrap().accelerations = floats(value),
+            "effort" => points.last_mut().unwrap().effort = floats(value),
+            "time_from_start" => {
+                let p = points.last_mut().unwrap();
+                let v = value.trim_start_matches('{').trim_end_matches('}');
+                let (s, ns) = v.split_once(", ").unwrap();
+                p.sec = s.trim_start_matches("sec: ").parse().unwrap();
+                p.nanosec = ns.trim_start_matches("nanosec: ").parse().unwrap();
+            }
+            other => panic!("unexpected line {line:?} (key {other:?})"),
+        }
+    }
+    (names, points)
+}
+
+/// The goal at 250 Hz: one point per resampled sample (the CSV of the same command), the joint
+/// names of the URDF chain, times to the nanosecond and strictly increasing, the last point at
+/// rest at the goal, effort empty unless asked for; `--format follow-joint-trajectory` prints
+/// the same text.
+#[test]
+fn the_goal_is_the_resampled_plan() {
+    let dir = scratch("goal");
+    let (yaml_path, csv_path) = (dir.join("traj.yaml"), dir.join("traj.csv"));
+    let (ok, _, err) = plan(&["--rate", "250", "--out", yaml_path.to_str().unwrap()]);
+    assert!(ok, "{err}");
+    let (ok, _, err) = plan(&["--rate", "250", "--out", csv_path.to_str().unwrap()]);
+    assert!(ok, "{err}");
+    assert_eq!(files(&dir), ["traj.csv", "traj.yaml"]);
+    let yaml = std::fs::read_to_string(&yaml_path).unwrap();
+    let (names, points) = read_goal(&yaml);
+    let expected: Vec<String> = (1..=6).map(|j| format!("joint_{j}")).collect();
+    assert_eq!(names, expected);
+
+    let csv = std::fs::read_to_string(&csv_path).unwrap();
+    let rows: Vec<Vec<f64>> = csv
+        .lines()
+        .skip(1)
+        .map(|l| l.split(',').map(|x| x.parse().unwrap()).collect())
+        .collect();
+    assert_eq!(points.len(), rows.len());
+    assert!(points.len() > 100, "{} points", points.len());
+    let last = points.len() - 1;
+    for (k, (p, r)) in points.iter().zip(&rows).enumerate() {
+        assert_eq!(p.positions, r[1..7], "point {k}");
+        if k < last {
+            assert_eq!(p.velocities, r[7..13], "point {k}");
+            assert_eq!(p.accelerations, r[13..19], "point {k}");
+        }
+        assert!(p.effort.is_empty());
+        assert!((0..1_000_000_000).contains(&p.nanosec));
+        let t = p.sec as f64 + p.nanosec as f64 * 1e-9;
+        assert!((t - r[0]).abs() <= 0.5e-9, "point {k}: {t} vs {}", r[0]);
+    }
+    for w in points.windows(2) {
+        assert!((w[1].sec, w[1].nanosec) > (w[0].sec, w[0].nanosec));
+    }
+    assert_eq!(points[1].sec * 1_000_000_000 + points[1].nanosec, 4_000_000);
+    let end = &points[last];
+    assert_eq!(end.velocities, [0.0; 6]);
+    assert_eq!(end.accelerations, [0.0; 6]);
+    for (q, g) in end.positions.iter().zip(floats(Q_GOAL)) {
+        assert!((q - g).abs() < 1e-4);
+    }
+
+    let (ok, stdout, err) = plan(&["--rate", "250", "--format", "follow-joint-trajectory"]);
+    assert!(ok, "{err}");
+    assert_eq!(stdout, yaml);
+    assert!(err.contains("source: learned"), "{err}");
+    let (ok, stdout, err) = plan(&[
+        "--rate",
+        "250",
+        "--format",
+        "follow-joint-trajectory",
+        "--with-effort",
+    ]);
+    assert!(ok, "{err}");
+    let (_, with) = read_goal(&stdout);
+    for (p, r) in with.iter().zip(&rows) {
+        assert_eq!(p.effort, r[19..25]);
+    }
+    let _ = std::fs::remove_dir_all(&dir);
+}
+
+/// Bad arguments are errors before any work, and a failed command writes nothing: no output
+/// file, no temporary file, an existing file untouched.
+#[test]
+fn a_failed_command_leaves_no_file() {
+    let dir = scratch("fail");
+    let d = |x: &str| dir.join(x).to_str().unwrap().to_string();
+    let cases: [(&[&str], &str); 6] = [
+        (&["--out", &d("traj.txt")], "extension"),
+        (&["--rate", "0", "--out", &d("traj.yaml")], "--rate 0"),
+        (&["--rate", "-250", "--out", &d("traj.csv")], "--rate -250"),
+        (&["--rate", "inf", "--out", &d("traj.json")], "--rate inf"),
+        (&["--with-effort", "--out", &d("traj.csv")], "--with-effort"),
+        (&["--out", &d("missing/traj.yaml")], "does not exist"),
+    ];
+    for (args, says) in cases {
+        let (ok, stdout, err) = plan(args);
+        assert!(!ok, "{args:?} succeeded");
+        assert!(err.contains(says), "{args:?}: {err}");
+        assert!(
+            stdout.is_empty(),
+            "{args:?} worked before failing: {stdout}"
+        );
+        assert!(files(&dir).is_empty(), "{args:?} left {:?}", files(&dir));
+    }
+    // Checked before planning, with the model's joint count.
+    let m = model();
+    let out = Command::new(env!("CARGO_BIN_EXE_tomp"))
+        .args([
+            "plan",
+            "--model",
+            &m,
+            "--q-start",
+            "0,0",
+            "--q-goal",
+            Q_GOAL,
+        ])
+        .args(["--payload-mass", "nan", "--out", &d("traj.yaml")])
+        .output()
+        .unwrap();
+    assert!(!out.status.success());
+    assert!(String::from_utf8_lossy(&out.stderr).contains("--payload-mass"));
+    let out = Command::new(env!("CARGO_BIN_EXE_tomp"))
+        .args([
+            "plan",
+            "--model",
+            &m,
+            "--q-start",
+            "0,0",
+            "--q-goal",
+            Q_GOAL,
+        ])
+        .args(["--out", &d("traj.yaml")])
+        .output()
+        .unwrap();
+    assert!(!out.status.success());
+    assert!(String::from_utf8_lossy(&out.stderr).contains("--q-start has 2 values"));
+    assert!(files(&dir).is_empty());
+    // A plan that fails after the work started (payload outside the trained range, no
+    // fallback) does not touch an existing file either.
+    std::fs::write(dir.join("traj.yaml"), "before\n").unwrap();
+    let (ok, _, err) = plan_carrying("40", &["--no-fallback", "--out", &d("traj.yaml")]);
+    assert!(!ok);
+    assert!(err.contains("outside the training range"), "{err}");
+    assert_eq!(files(&dir), ["traj.yaml"]);
+    assert_eq!(
+        std::fs::read_to_string(dir.join("traj.yaml")).unwrap(),
+        "before\n"
+    );
+    let _ = std::fs::remove_dir_all(&dir);
+}
