@@ -16,11 +16,14 @@ spec:
       restartPolicy: OnFailure
       containers:
         - name: generate
-          image: registry.example/tomp:latest   # an image with the `tomp` binary and fixtures/
+          # Built by deploy/build.sh (the Dockerfile at the repository root): `tomp` on the PATH,
+          # the fixtures in /opt/tomp/fixtures. Replace it with your registry's name for the image
+          # (IMAGE=registry.example.org/lab/tomp:0.2.0 PUSH=1 deploy/build.sh).
+          image: tomp:0.2.0
           command: ["sh", "-c"]
           args:
-            - tomp generate --scenario fixtures/scenarios/fixed.toml --shards 16
-              --out /data/fixed-shard-$(JOB_COMPLETION_INDEX)
+            - tomp generate --scenario /opt/tomp/fixtures/scenarios/fixed.toml --shards 16
+              --out "/data/fixed-shard-${JOB_COMPLETION_INDEX}"
           resources:
             requests: { cpu: "2", memory: 2Gi }
           volumeMounts:
