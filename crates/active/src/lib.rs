@@ -93,6 +93,13 @@
 //! `chosen.json` carries the kernel, noise, variance kind and tie tolerance, so the selection can be
 //! recomputed from it.
 //!
+//! ## Found from the robot (module [`detect`])
+//!
+//! [`detect_ik`] names the solver that fits a chain (OPW, else UR, else numeric, with the reason each
+//! analytic one does not fit); [`find_seed`] finds the numeric solver's seed when a scenario leaves it
+//! out: damped least squares to the first box's centre from 24 starting points, keeping the solution
+//! with the largest share of each joint's half range to its limits and the best-conditioned Jacobian.
+//!
 //! ## Example
 //!
 //! ```
@@ -117,11 +124,16 @@
 //! No cargo features.
 #![deny(missing_docs)]
 
+pub mod detect;
 pub mod error;
 pub mod pools;
+#[cfg(doctest)]
+#[doc = include_str!("../README.md")]
+mod readme {}
 pub mod scenario;
 pub mod select;
 
+pub use detect::{IkDetection, SeedChoice, detect_ik, find_seed};
 pub use error::ActiveError;
 pub use pools::{
     ChosenFile, ChosenRegion, JointVector, KernelRecord, PoolFile, PoseOutcome, PoseRecord,

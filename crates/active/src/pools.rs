@@ -6,6 +6,7 @@
 //! the 6-axis pipeline uses) or `Vec<f64>` for any joint count. Both are written as JSON arrays, so a
 //! `pools.json` reads back as either.
 
+use crate::detect::find_seed;
 use crate::error::ActiveError;
 use crate::scenario::{ConfigSpec, IkSolver, RegionSpec, Scenario, SelectionConfig};
 use crate::select::{Method, SelectionSettings, VarianceKind, select};
@@ -184,7 +185,7 @@ pub enum PoseSolver {
         work: DlsWorkspace,
         /// DLS settings (held joints included).
         settings: DlsSettings,
-        /// Scenario seed, rad.
+        /// Scenario seed (or the one found at the first region's centre), rad.
         seed: Vec<f64>,
         /// Largest accepted position error, m.
         tolerance: f64,
@@ -214,20 +215,22 @@ impl PoseSolver {
                     .numeric
                     .as_ref()
                     .ok_or_else(|| bad("ik = \"numeric\" needs [robot.numeric]".into()))?;
-                if n.seed.len() != model.nv {
-                    return Err(bad(format!(
-                        "numeric.seed has {} entries, `{}` has {} joints",
-                        n.seed.len(),
-                        model.name,
-                        model.nv
-                    )));
-                }
-                for (j, v) in n.seed.iter().enumerate() {
-                    if !(v.is_finite() && *v >= model.lower[j] && *v <= model.upper[j]) {
+                if let Some(seed) = &n.seed {
+                    if seed.len() != model.nv {
                         return Err(bad(format!(
-                            "numeric.seed[{j}] = {v} rad is outside joint `{}`'s range [{}, {}]",
-                            model.joint_names[j], model.lower[j], model.upper[j]
+                            "numeric.seed has {} entries, `{}` has {} joints",
+                            seed.len(),
+                            model.name,
+                            model.nv
                         )));
+                    }
+                    for (j, v) in seed.iter().enumerate() {
+                        if !(v.is_finite() && *v >= model.lower[j] && *v <= model.upper[j]) {
+                            return Err(bad(format!(
+                                "numeric.seed[{j}] = {v} rad is outside joint `{}`'s range [{}, {}]",
+                                model.joint_names[j], model.lower[j], model.upper[j]
+                            )));
+                        }
                     }
                 }
                 if !(n.position_tolerance.is_finite() && n.position_tolerance > 0.0) {
@@ -256,6 +259,25 @@ impl PoseSolver {
                         "numeric.hold leaves {free} free joints; a tool pose needs 6"
                     )));
                 }
+                // no seed in the file: the one `tomp init` would write, found at the first region's
+                // centre pose (held joints at the middle of their range)
+                let seed = match &n.seed {
+                    Some(s) => s.clone(),
+                    None => {
+                        let first = scenario.regions.first().ok_or_else(|| {
+                            bad("numeric.seed: no seed and no [[regions]] to find one at".into())
+                        })?;
+                        find_seed(model, &first.centre_pose(), &locked, n.position_tolerance)
+                            .map_err(|e| {
+                                bad(format!(
+                                    "no numeric.seed given, and none found at region `{}`'s \
+                                     centre: {e}; give [robot.numeric] seed",
+                                    first.name
+                                ))
+                            })?
+                            .q
+                    }
+                };
                 let settings = DlsSettings {
                     locked_joints: locked,
                     position_tolerance: n.position_tolerance.min(1e-10),
@@ -266,7 +288,7 @@ impl PoseSolver {
                     data: Box::new(Data::new(model)),
                     work: DlsWorkspace::new(model),
                     settings,
-                    seed: n.seed.clone(),
+                    seed,
                     tolerance: n.position_tolerance,
                 })
             }

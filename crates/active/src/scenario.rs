@@ -12,9 +12,10 @@
 //! urdf = "../robots/irb1100_4_058.urdf"   # relative to the scenario file
 //! ik = "opw"                             # or "ur" (UR-shaped arms), "numeric" (any chain); default opw
 //! configuration = { shoulder = "front", elbow = "up", wrist = "noflip" }
-//! # with ik = "numeric" instead of a configuration:
+//! # with ik = "numeric" instead of a configuration (the section and both keys are optional):
 //! # [robot.numeric]
-//! # seed = [0.0, -0.3, 0.0, -2.2, 0.0, 1.9, 0.8]   # rad, near the first box centre's solution
+//! # seed = [0.0, -0.3, 0.0, -2.2, 0.0, 1.9, 0.8]   # rad, near the first box centre's solution;
+//! #                                                # without it tomp finds one (see below)
 //! # hold = ["joint3"]                              # held at the seed value (redundancy parameter)
 //!
 //! [[regions]]
@@ -33,6 +34,14 @@
 //! [payloads]
 //! masses_kg = [0.0, 2.0, 4.0]
 //! ```
+//!
+//! `[robot] base` and `tip` name the chain's links (default: the URDF's root and its unique leaf).
+//! With `ik = "numeric"` and no `seed`, the seed is found from the robot itself
+//! ([`crate::detect::find_seed`], the same search `tomp init` runs): the joint vector whose tool pose
+//! is the first region's centre with its base orientation, solved by damped least squares from 24
+//! starting points, the solution farthest from the joint limits and singularities; held joints stay
+//! at the middle of their range. `tomp sample` and every other stage then use it as if it were
+//! written in the file.
 
 use crate::error::ActiveError;
 use crate::select::{SelectionSettings, VarianceKind};
@@ -66,6 +75,9 @@ pub struct Scenario {
 pub struct RobotSpec {
     /// URDF path, relative to the scenario file's directory (or absolute).
     pub urdf: String,
+    /// Chain base link: poses are given in its frame (default: the URDF's root link).
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub base: Option<String>,
     /// Chain tip link (default: the model's default chain, `tool0` for the IRB 1100 fixture). Poses
     /// are poses of this frame in the base frame.
     #[serde(default)]
@@ -78,8 +90,8 @@ pub struct RobotSpec {
     /// analytic solvers; the numeric solver has no branch flags (its branch is the one its `seed` lies
     /// on) and records the default `front, up, noflip` here when the file gives none.
     pub configuration: ConfigSpec,
-    /// `[robot.numeric]`: settings of the numeric solver (required with `ik = "numeric"`, refused with
-    /// the analytic ones).
+    /// `[robot.numeric]`: settings of the numeric solver (always present with `ik = "numeric"`: the
+    /// defaults when the file has no such section; refused with the analytic solvers).
     #[serde(default, skip_serializing_if = "Option::is_none")]
     pub numeric: Option<NumericSpec>,
     /// Make every region after the first continuous with the first: its joint vectors take the `2π`
@@ -111,10 +123,12 @@ pub enum IkSolver {
 pub struct NumericSpec {
     /// Joint vector near the first region's centre pose, rad (one entry per joint): the solver starts
     /// there, and every further pose starts from the solution of the nearest pose already solved, so the
-    /// whole task space stays on the seed's branch.
-    pub seed: Vec<f64>,
-    /// Joints held at their `seed` value (URDF joint names): the fixed redundancy parameter of a
-    /// 7-joint arm (one name), or none for a 6-joint arm.
+    /// whole task space stays on the seed's branch. Optional: without it the seed is found from the
+    /// robot ([`crate::detect::find_seed`] at the first region's centre pose; see the module docs).
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub seed: Option<Vec<f64>>,
+    /// Joints held at their `seed` value (URDF joint names; the middle of their range without a
+    /// seed): the fixed redundancy parameter of a 7-joint arm (one name), or none for a 6-joint arm.
     #[serde(default)]
     pub hold: Vec<String>,
     /// Largest accepted tool position error, m (default 1e-9).
@@ -126,11 +140,23 @@ fn default_numeric_tolerance() -> f64 {
     1e-9
 }
 
+impl Default for NumericSpec {
+    fn default() -> Self {
+        Self {
+            seed: None,
+            hold: Vec::new(),
+            position_tolerance: default_numeric_tolerance(),
+        }
+    }
+}
+
 /// `[robot]` as written in the file (configuration optional for the numeric solver).
 #[derive(Deserialize)]
 #[serde(deny_unknown_fields)]
 struct RobotSpecFile {
     urdf: String,
+    #[serde(default)]
+    base: Option<String>,
     #[serde(default)]
     tip: Option<String>,
     #[serde(default)]
@@ -160,26 +186,23 @@ impl TryFrom<RobotSpecFile> for RobotSpec {
                 ));
             }
         };
-        match (f.ik, &f.numeric) {
-            (IkSolver::Numeric, None) => {
-                return Err(
-                    "[robot] ik = \"numeric\" needs a [robot.numeric] section with a seed".into(),
-                );
-            }
+        let numeric = match (f.ik, f.numeric) {
+            (IkSolver::Numeric, n) => Some(n.unwrap_or_default()),
             (IkSolver::Opw | IkSolver::Ur, Some(_)) => {
                 return Err(format!(
                     "[robot.numeric] is only read with ik = \"numeric\", not \"{}\"",
                     f.ik.as_str()
                 ));
             }
-            _ => {}
-        }
+            (_, None) => None,
+        };
         Ok(RobotSpec {
             urdf: f.urdf,
+            base: f.base,
             tip: f.tip,
             ik: f.ik,
             configuration,
-            numeric: f.numeric,
+            numeric,
             continuous_regions: f.continuous_regions,
         })
     }
@@ -396,6 +419,15 @@ impl RegionSpec {
     pub fn centre_point(&self) -> [f64; 3] {
         let c = self.min_corner();
         std::array::from_fn(|i| c[i] + 0.5 * self.size[i])
+    }
+
+    /// The box centre with the base orientation (where the numeric solver starts a pool).
+    pub fn centre_pose(&self) -> Isometry3<f64> {
+        let c = self.centre_point();
+        Isometry3::from_parts(
+            Translation3::new(c[0], c[1], c[2]),
+            UnitQuaternion::from_rotation_matrix(&self.orientation.rotations()[0]),
+        )
     }
 
     /// Number of poses (grid points times orientations).
@@ -626,6 +658,26 @@ anything = "belongs to another stage"
         }
         assert_eq!(s.selection.noise_variance, 1e-4);
         assert_eq!(s.selection.variance, VarianceKind::Latent);
+    }
+
+    #[test]
+    fn a_numeric_robot_needs_no_seed_and_the_base_is_read() {
+        let t = BASE.replace(
+            "configuration = { shoulder = \"front\", elbow = \"up\", wrist = \"noflip\" }",
+            "ik = \"numeric\"\nbase = \"world\"",
+        );
+        let s = Scenario::from_toml_str(&t).unwrap();
+        assert_eq!(s.robot.base.as_deref(), Some("world"));
+        let n = s.robot.numeric.unwrap();
+        assert!(n.seed.is_none() && n.hold.is_empty());
+        assert_eq!(n.position_tolerance, 1e-9);
+        let empty = t.replace("base = \"world\"", "[robot.numeric]\nhold = [\"j3\"]");
+        let n = Scenario::from_toml_str(&empty)
+            .unwrap()
+            .robot
+            .numeric
+            .unwrap();
+        assert_eq!((n.seed, n.hold), (None, vec!["j3".to_string()]));
     }
 
     #[test]

@@ -101,9 +101,16 @@ fn seven_joint_fixture_pools_hold_the_redundancy_parameter() {
         .unwrap_err()
         .to_string();
     assert!(err.contains("6 entries"), "{err}");
-    // numeric without [robot.numeric], analytic without a configuration: parse errors
+    // numeric without [robot.numeric]: the defaults (no seed: found at the first box's centre, no
+    // hold); analytic without a configuration: a parse error
     let none = bad.replace("[robot.numeric]", "[nothing]");
-    assert!(Scenario::from_toml_str(&none).is_err());
+    let sc4 = Scenario::from_toml_str(&none).unwrap();
+    let n = sc4.robot.numeric.as_ref().unwrap();
+    assert!(n.seed.is_none() && n.hold.is_empty());
+    let free: PoolFile<Vec<f64>> = build_pools_as(&sc4, &model, "panda").unwrap();
+    for r in &free.regions {
+        assert_eq!(r.q.len(), 8, "{}: {:?}", r.name, r.rejected);
+    }
     let opw = bad.replace("ik = \"numeric\"", "ik = \"opw\"");
     let err = Scenario::from_toml_str(&opw).unwrap_err().to_string();
     assert!(err.contains("configuration"), "{err}");

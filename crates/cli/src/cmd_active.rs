@@ -64,7 +64,7 @@ pub fn load_scenario_robot(scenario_path: &Path, scenario: &Scenario) -> Result<
     let dir = scenario_path.parent().unwrap_or(Path::new("."));
     let urdf = dir.join(&scenario.robot.urdf);
     let spec = ChainSpec {
-        base: None,
+        base: scenario.robot.base.clone(),
         tip: scenario.robot.tip.clone(),
     };
     let model = Model::from_urdf_file_with(&urdf, &spec)

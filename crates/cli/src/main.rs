@@ -7,6 +7,7 @@ mod cmd_demo;
 mod cmd_dynamics;
 mod cmd_eval;
 mod cmd_generate;
+mod cmd_init;
 mod cmd_model;
 mod cmd_optimal;
 mod cmd_plan;
@@ -33,6 +34,8 @@ struct Cli {
 enum Cmd {
     /// The whole pipeline on the embedded fixtures: generate, train, evaluate, plot.
     Demo(cmd_demo::DemoArgs),
+    /// A demo scenario for your own robot from its URDF: IK kind, seed, two checked boxes, payloads.
+    Init(cmd_init::InitArgs),
     /// Robot model commands.
     Robot {
         #[command(subcommand)]
@@ -100,6 +103,7 @@ fn main() -> ExitCode {
         Cmd::Eval(a) => cmd_eval::run(a),
         Cmd::Sweep(a) => cmd_sweep::run(a),
         Cmd::Demo(a) => cmd_demo::run(a),
+        Cmd::Init(a) => cmd_init::run(a),
         Cmd::Plots(a) => cmd_demo::run_plots(a),
     };
     match r {

@@ -70,7 +70,7 @@ pub fn plan_generation(
             "tol_feasibility": settings.tol_feasibility,
             "friction_window": settings.friction_window,
             "position_margin": g.position_margin,
-            "base": null,
+            "base": loaded.scenario.robot.base,
             "tip": loaded.scenario.robot.tip,
         }),
     };

@@ -6,6 +6,7 @@
 //!
 //! - [`dataset`], [`npy`]: the ground-truth dataset on disk (chunks of `.npy` arrays);
 //! - [`generate`]: chunked, resumable, shardable ground-truth generation with the optimal planner;
+//! - [`init`]: a working demo scenario for any serial arm from its URDF (`tomp init`);
 //! - [`train()`]: DMP³ encoding of every solved record, PCA compression of the weights and the
 //!   sparse-GP fit, giving a [`tomp_planner::TrainedModel`] (written with `tomp_planner::file`).
 //!
@@ -78,9 +79,13 @@ mod error;
 pub mod eval;
 pub mod generate;
 pub mod generation;
+pub mod init;
 mod metric;
 pub mod npy;
 pub mod progress;
+#[cfg(doctest)]
+#[doc = include_str!("../README.md")]
+mod readme {}
 pub mod ruckig;
 pub mod scenario;
 pub mod sweep;

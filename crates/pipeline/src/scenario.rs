@@ -171,7 +171,7 @@ pub fn load(path: &Path) -> Result<Loaded> {
     let urdf_text = std::fs::read_to_string(&urdf_path)
         .with_context(|| format!("reading robot {}", urdf_path.display()))?;
     let spec = tomp_dynamics::ChainSpec {
-        base: None,
+        base: scenario.robot.base.clone(),
         tip: scenario.robot.tip.clone(),
     };
     let model = Model::from_urdf_str_with(&urdf_text, &spec)
