@@ -469,7 +469,9 @@ impl Planner {
             target,
             1.0,
             s_max,
-            self.settings.scaling_tolerance,
+            // One state's split: a tight bisection costs a few more evaluations of one sample,
+            // and the raise it sets is then no larger than the peak needs.
+            1e-5,
         )
     }
 

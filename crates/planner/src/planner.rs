@@ -846,12 +846,15 @@ impl Planner {
         // The check between the samples at the check rate; a peak there raises the scaling.
         // Slowing down lowers the inertial torque as 1/f^2 (not the gravity part, and a sample
         // may move closer to a peak): the step is the square root of the excess (the whole
-        // excess being inertial), at least 0.2 %, and both checks must pass at the new factor.
+        // excess being inertial), or what the peak's own split asks for, at least
+        // `BETWEEN_FIRST_STEP` doubling with every raise, and both checks must pass at the new
+        // factor.
         // With `ToLimit` the states between the samples are held to its target as the samples
         // are (a torque peak between two samples can be a few percent over them); `Prolong`'s
         // goal is the allowed peak itself.
         let cap = goal.min(allowed);
         let mut fine = self.between_samples_first(s, &out.trajectory.tau, cap);
+        let mut floor = BETWEEN_FIRST_STEP;
         for _ in 0..BETWEEN_RAISES {
             let over = peak.max(fine.peak) / cap;
             let fast = vpeak.max(fine.vpeak);
@@ -865,11 +868,8 @@ impl Planner {
             let need = (fine.peak > cap && fine.peak >= peak)
                 .then(|| self.between_peak_need(s, &fine, cap - BETWEEN_GUARD, s_max / scale))
                 .flatten();
-            let step = need
-                .unwrap_or(over.sqrt())
-                .max(fast)
-                .max(1.0 + 2.0 * st.scaling_tolerance)
-                .max(1.002);
+            let step = need.unwrap_or(over.sqrt()).max(fast).max(1.0 + floor);
+            floor *= 2.0;
             scale = (scale * step).min(s_max);
             self.decode(&out.primitive, scale, s)?;
             // A state still over near the last peak: no need to look further at this factor.

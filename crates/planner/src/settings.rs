@@ -224,6 +224,12 @@ pub(crate) const BETWEEN_RAISES: usize = 20;
 /// peak (the samples move when the motion is re-decoded).
 pub(crate) const BETWEEN_GUARD: f64 = 0.001;
 
+/// The smallest first raise of the time scaling by the check between the samples (relative);
+/// each further raise of the same plan at least doubles it. A fixed smallest step makes the
+/// duration jump by that step when a query's peak crosses the cap by a hair: with 0.2 %, a start
+/// moved by an encoder's 1e-4 rad changed 7 of 1,000 4.1 plans by 0.2 %.
+pub(crate) const BETWEEN_FIRST_STEP: f64 = 2e-4;
+
 /// Largest relative speed overshoot of the prediction that the first torque correction removes
 /// together with the torque peaks (one correction and decode fewer) instead of a correction of
 /// its own before the torque check. Measured on the 2,025 4.1 test queries: 0.01, 0.03 and all
