@@ -40,6 +40,8 @@ cell() {
     --count 1000 --seed 4242 --out "$dir/indep.csv"
   $T eval --scenario "$scenario" --model "$dir/$name.tomp" --queries "$dir/indep.csv" \
     --reference "$dir/ref-indep.json" --json "$dir/eval-indep.json"
+  $PY tools/pinocchio_torque_check.py "$urdf" "$dir/$name.tomp" "$dir/eval-indep.json" \
+    --tomp "$T" --out "$dir/torque-indep.json"
 }
 # CELLS picks the cells (default both); the summary is written once both are there.
 for c in ${CELLS:-fixed ur5e}; do
@@ -51,6 +53,6 @@ for c in ${CELLS:-fixed ur5e}; do
     *) echo "unknown cell $c (fixed, ur5e)" >&2; exit 2 ;;
   esac
 done
-if [ -f "$OUT/fixed/eval-indep.json" ] && [ -f "$OUT/ur5e/eval-indep.json" ]; then
-  python3 tools/measured_starts_summary.py "$OUT/fixed" "$OUT/ur5e" --out experiments/measured_starts.json
-fi
+cells=()
+for c in fixed ur5e; do [ -f "$OUT/$c/eval-indep.json" ] && cells+=("$OUT/$c"); done
+python3 tools/measured_starts_summary.py "${cells[@]}" --out experiments/measured_starts.json

@@ -52,8 +52,11 @@ def cell(folder):
     base = json.load(open(os.path.join(folder, "eval.json")))
     indep = json.load(open(os.path.join(folder, "eval-indep.json")))
     n = noise["start_noise"]
-    tpath = os.path.join(folder, "torque-noise1e-4.json")
-    torque = json.load(open(tpath)) if os.path.exists(tpath) else None
+    def optional(name):
+        path = os.path.join(folder, name)
+        return json.load(open(path)) if os.path.exists(path) else None
+
+    torque = optional("torque-noise1e-4.json")
     nov = lambda e: statistics.mean(q["novelty"] for q in e["queries"] if q["novelty"] == q["novelty"])
     return {
         "scenario": base["scenario"],
@@ -84,6 +87,7 @@ def cell(folder):
             "shipped": subopt(indep),
             "novelty_mean": nov(indep),
             "fallback": indep["fallback"],
+            "pinocchio_1khz": optional("torque-indep.json"),
         },
         "subopt_gap_pct_points": subopt(indep)["mean"] - subopt(base)["mean"],
     }
