@@ -7,8 +7,13 @@ use tomp_active::{
 };
 use tomp_dynamics::{ChainSpec, Model};
 
+/// The examples at the end of `--help` (parsed by the CLI's tests).
+const SAMPLE_EXAMPLES: &str =
+    "Examples:\n  tomp sample --scenario fixtures/scenarios/ur5e_demo.toml --out pools.json\n";
+
 /// Arguments of `tomp sample`.
 #[derive(Debug, Clone, clap::Args)]
+#[command(after_help = SAMPLE_EXAMPLES)]
 pub struct SampleArgs {
     /// Scenario file (TOML with [robot], [[regions]], [selection], [payloads]).
     #[arg(long)]
@@ -39,8 +44,13 @@ impl From<MethodArg> for Method {
     }
 }
 
+/// The examples at the end of `--help` (parsed by the CLI's tests).
+const SELECT_EXAMPLES: &str =
+    "Examples:\n  tomp select --pools pools.json --method mi --count 6 --out chosen.json\n";
+
 /// Arguments of `tomp select`.
 #[derive(Debug, Clone, clap::Args)]
+#[command(after_help = SELECT_EXAMPLES)]
 pub struct SelectArgs {
     /// Pools file written by `tomp sample`.
     #[arg(long)]

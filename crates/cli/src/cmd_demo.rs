@@ -21,8 +21,12 @@ use tomp_planner::Planner;
 const ROBOT: &str = include_str!("../../../fixtures/robots/irb1100_4_058.urdf");
 const SCENARIO: &str = include_str!("../../../fixtures/scenarios/demo.toml");
 
+/// The examples at the end of `--help` (parsed by the CLI's tests).
+const DEMO_EXAMPLES: &str = "Examples:\n  tomp demo\n  tomp demo --out out/ur5e --scenario fixtures/scenarios/ur5e_demo.toml\n  tomp demo --scenario cell.toml --test-queries 200\n";
+
 /// `tomp demo`.
 #[derive(clap::Args, Debug)]
+#[command(after_help = DEMO_EXAMPLES)]
 pub struct DemoArgs {
     /// Output folder (dataset, model, evaluation, plots).
     #[arg(long, default_value = "out/demo")]
@@ -496,8 +500,13 @@ pub fn run(a: &DemoArgs) -> Result<()> {
     Ok(())
 }
 
+/// The examples at the end of `--help` (parsed by the CLI's tests).
+const PLOTS_EXAMPLES: &str =
+    "Examples:\n  tomp plots --eval out/demo/eval.json --out out/demo/plots\n";
+
 /// `tomp plots`.
 #[derive(clap::Args, Debug)]
+#[command(after_help = PLOTS_EXAMPLES)]
 pub struct PlotsArgs {
     /// Evaluation JSON written by `tomp eval` (or `tomp demo`).
     #[arg(long)]

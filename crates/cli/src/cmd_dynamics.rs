@@ -33,8 +33,12 @@ impl RobotArgs {
     }
 }
 
+/// The examples at the end of `--help` (parsed by the CLI's tests).
+const INVERSE_DYNAMICS_EXAMPLES: &str = "Examples:\n  echo 0,0,0,0,0,0,0,0,0,0,0,0,0,0,0,0,0,0 | tomp inverse-dynamics --urdf fixtures/robots/ur5e.urdf --payload-mass 2\n";
+
 /// `tomp inverse-dynamics`.
 #[derive(clap::Args, Debug)]
+#[command(after_help = INVERSE_DYNAMICS_EXAMPLES)]
 pub struct InverseDynamicsArgs {
     #[command(flatten)]
     robot: RobotArgs,
@@ -138,8 +142,12 @@ pub fn run_inverse_dynamics(a: &InverseDynamicsArgs) -> Result<()> {
     Ok(())
 }
 
+/// The examples at the end of `--help` (parsed by the CLI's tests).
+const INFO_EXAMPLES: &str = "Examples:\n  tomp robot info --urdf fixtures/robots/ur5e.urdf\n  tomp robot info --urdf fixtures/robots/franka_panda_dh.urdf --tip panda_link8\n";
+
 /// `tomp robot info`.
 #[derive(clap::Args, Debug)]
+#[command(after_help = INFO_EXAMPLES)]
 pub struct InfoArgs {
     #[command(flatten)]
     robot: RobotArgs,

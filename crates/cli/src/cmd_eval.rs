@@ -8,8 +8,12 @@ use tomp_pipeline::eval::{Eval, EvalOptions, evaluate, input_of, read_queries, t
 use tomp_pipeline::scenario;
 use tomp_planner::{PlanSettings, Planner};
 
+/// The examples at the end of `--help` (parsed by the CLI's tests).
+const EVAL_EXAMPLES: &str = "Examples:\n  tomp eval --scenario out/demo/fixtures/scenarios/demo.toml --model out/demo/model.tomp --json out/demo/eval200.json --test-queries 200\n  tomp eval --scenario fixtures/scenarios/fixed.toml --model fixed.tomp --json eval.json --test-queries 1000 --start-noise 1e-4 --reference ref.json\n  tomp eval --scenario fixtures/scenarios/fixed.toml --model fixed.tomp --json eval.json --queries queries.csv --ruckig\n";
+
 /// `tomp eval`.
 #[derive(clap::Args, Debug, Clone)]
+#[command(after_help = EVAL_EXAMPLES)]
 pub struct EvalArgs {
     /// Scenario TOML (boxes, payloads).
     #[arg(long)]

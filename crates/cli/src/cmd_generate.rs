@@ -8,8 +8,12 @@ use tomp_pipeline::dataset;
 use tomp_pipeline::generation::{plan_generation, run_generation};
 use tomp_pipeline::scenario;
 
+/// The examples at the end of `--help` (parsed by the CLI's tests).
+const GENERATE_EXAMPLES: &str = "Examples:\n  tomp generate --scenario fixtures/scenarios/ur5e_demo.toml --out data/ur5e_demo\n  tomp generate --scenario fixtures/scenarios/fixed.toml --out data/fixed-shard-3 --shard 3/16\n";
+
 /// `tomp generate`.
 #[derive(clap::Args, Debug, Clone)]
+#[command(after_help = GENERATE_EXAMPLES)]
 pub struct GenerateArgs {
     /// Scenario TOML (regions, robot, payloads, [generate]).
     #[arg(long)]
@@ -81,8 +85,12 @@ pub fn run(a: &GenerateArgs) -> Result<()> {
     Ok(())
 }
 
+/// The examples at the end of `--help` (parsed by the CLI's tests).
+const MERGE_EXAMPLES: &str = "Examples:\n  tomp merge --out data/fixed data/fixed-shard-0 data/fixed-shard-1 data/fixed-shard-2\n";
+
 /// `tomp merge`.
 #[derive(clap::Args, Debug)]
+#[command(after_help = MERGE_EXAMPLES)]
 pub struct MergeArgs {
     /// Output dataset folder.
     #[arg(long)]

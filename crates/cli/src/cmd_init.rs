@@ -6,8 +6,12 @@ use std::path::{Component, Path, PathBuf};
 use tomp_active::IkSolver;
 use tomp_pipeline::init::{InitOptions, init_scenario};
 
+/// The examples at the end of `--help` (parsed by the CLI's tests).
+const INIT_EXAMPLES: &str = "Examples:\n  tomp init --urdf my_arm.urdf --out cell.toml\n  tomp init --urdf my_arm.urdf --tip tool0 --payload-max 5 --out cell.toml\n";
+
 /// `tomp init`.
 #[derive(clap::Args, Debug)]
+#[command(after_help = INIT_EXAMPLES)]
 pub struct InitArgs {
     /// The robot's URDF file.
     #[arg(long)]

@@ -4,8 +4,12 @@ use anyhow::{Context, Result};
 use std::path::PathBuf;
 use tomp_planner::{ModelInfo, TrainedModel};
 
+/// The examples at the end of `--help` (parsed by the CLI's tests).
+const MODEL_INFO_EXAMPLES: &str = "Examples:\n  tomp model info out/demo/model.tomp\n  tomp model info out/demo/model.tomp --json\n";
+
 /// `tomp model info`.
 #[derive(clap::Args, Debug)]
+#[command(after_help = MODEL_INFO_EXAMPLES)]
 pub struct ModelInfoArgs {
     /// Model file (written by `tomp train` or `tomp demo`).
     pub model: PathBuf,

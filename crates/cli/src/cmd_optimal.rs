@@ -8,8 +8,12 @@ use tomp_optimal::{ModelDynamics, Settings, Status, Workspace};
 
 use crate::cmd_dynamics::JointList;
 
+/// The examples at the end of `--help` (parsed by the CLI's tests).
+const OPTIMAL_EXAMPLES: &str = "Examples:\n  tomp optimal --urdf fixtures/robots/ur5e.urdf --q-start=0,-1.57,1.57,-1.57,-1.57,0 --q-goal=1.2,-1.2,1.2,-1.57,-1.57,1.2 --payload-mass 3\n  tomp optimal --urdf fixtures/robots/ur5e.urdf --q-start=0,-1.57,1.57,-1.57,-1.57,0 --q-goal=1.2,-1.2,1.2,-1.57,-1.57,1.2 --intervals 80 --json\n";
+
 /// `tomp optimal`.
 #[derive(clap::Args, Debug)]
+#[command(after_help = OPTIMAL_EXAMPLES)]
 pub struct OptimalArgs {
     #[command(flatten)]
     robot: RobotArgs,

@@ -9,8 +9,12 @@ use tomp_planner::{
     Source, Trajectory, check_rate,
 };
 
+/// The examples at the end of `--help` (parsed by the CLI's tests).
+const PLAN_EXAMPLES: &str = "Examples:\n  tomp plan --model out/demo/model.tomp --q-start=-1.93,-0.31,0.57,0.0,1.31,-1.93 --q-goal=1.45,0.40,0.18,0.0,0.99,1.45 --payload-mass 2\n  tomp plan --model out/demo/model.tomp --q-start=-1.93,-0.31,0.57,0.0,1.31,-1.93 --q-goal=1.45,0.40,0.18,0.0,0.99,1.45 --payload-mass 2 --rate 250 --out traj.csv\n  tomp plan --model out/demo/model.tomp --q-start=-1.93,-0.31,0.57,0.0,1.31,-1.93 --q-goal=1.45,0.40,0.18,0.0,0.99,1.45 --payload-mass 2 --rate 250 --out traj.yaml\n";
+
 /// `tomp plan`.
 #[derive(clap::Args, Debug)]
+#[command(after_help = PLAN_EXAMPLES)]
 pub struct PlanArgs {
     /// Trained model file.
     #[arg(long)]

@@ -7,8 +7,12 @@ use std::path::PathBuf;
 use tomp_pipeline::scenario;
 use tomp_pipeline::sweep::{SweepConfig, sweep};
 
+/// The examples at the end of `--help` (parsed by the CLI's tests).
+const SWEEP_EXAMPLES: &str = "Examples:\n  tomp sweep --scenario fixtures/scenarios/fixed.toml --dataset data/fixed --reference ref.json --out sweep.json --counts 8,16,31\n";
+
 /// `tomp sweep`.
 #[derive(clap::Args, Debug, Clone)]
+#[command(after_help = SWEEP_EXAMPLES)]
 pub struct SweepArgs {
     /// Scenario TOML (the full-enumeration scenario).
     #[arg(long)]

@@ -26,8 +26,12 @@ impl From<MetricArg> for CompressionMetric {
     }
 }
 
+/// The examples at the end of `--help` (parsed by the CLI's tests).
+const TRAIN_EXAMPLES: &str = "Examples:\n  tomp train --dataset out/demo/dataset --out model.tomp --inducing 675\n  tomp train --dataset data/fixed --out fixed.tomp --basis 40 --inducing 4250 --components 100 --correct-targets 1.0\n";
+
 /// `tomp train`.
 #[derive(clap::Args, Debug, Clone)]
+#[command(after_help = TRAIN_EXAMPLES)]
 pub struct TrainArgs {
     /// Dataset folder written by `tomp generate` (or `tomp merge`).
     #[arg(long)]
