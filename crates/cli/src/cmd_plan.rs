@@ -240,17 +240,26 @@ pub fn run(a: &PlanArgs) -> Result<()> {
         ),
     };
     say(format!("source: {source}"));
+    // Only what applies: a plan by the optimal planner has no prediction and no novelty.
+    let predicted = if out.predicted_duration.is_finite() {
+        format!("predicted {:.4} s, ", out.predicted_duration)
+    } else {
+        String::new()
+    };
+    let novelty = if out.novelty.is_finite() {
+        format!(", novelty {:.3}", out.novelty)
+    } else {
+        String::new()
+    };
     say(format!(
-        "duration {:.4} s (predicted {:.4} s, local slow-down x{:.4} in {} segments, time scaling {:.4}), peak torque utilisation {:.3} (joint {}), peak velocity utilisation {:.3}, novelty {:.3}, {:.0} us{}",
+        "duration {:.4} s ({predicted}local slow-down x{:.4} in {} segments, time scaling {:.4}), peak torque utilisation {:.3} (joint {}), peak velocity utilisation {:.3}{novelty}, {:.0} us{}",
         out.duration,
-        out.predicted_duration,
         out.time_warp.total(),
         out.time_warp.segments.len(),
         out.time_scaling,
         out.peak_torque_utilization,
         out.peak_torque_joint + 1,
         out.peak_velocity_utilization,
-        out.novelty,
         out.calculation_duration,
         if out.warnings.is_empty() {
             String::new()

@@ -264,3 +264,34 @@ fn a_failed_command_leaves_no_file() {
     );
     let _ = std::fs::remove_dir_all(&dir);
 }
+
+#[test]
+fn a_payload_above_the_trained_range_comes_from_the_optimal_planner_without_nan() {
+    // The stand-in was trained on 0..4 kg: 4.5 kg is answered by the optimal fallback, which
+    // says why; the summary and the JSON hold only what applies (no prediction, no novelty).
+    let dir = scratch("heavy");
+    let json = dir.join("plan.json");
+    let (ok, stdout, stderr) = plan_carrying("4.5", &["--out", json.to_str().unwrap()]);
+    assert!(ok, "{stderr}");
+    let text = format!("{stdout}{stderr}");
+    assert!(text.contains("source: optimal"), "{text}");
+    assert!(
+        text.contains("payload") && text.contains("outside the training range"),
+        "{text}"
+    );
+    assert!(!text.contains("NaN"), "{text}");
+    let body = std::fs::read_to_string(&json).unwrap();
+    assert!(
+        !body.contains("NaN") && !body.contains("null"),
+        "a NaN or null in the plan JSON"
+    );
+    let v: serde_json::Value = serde_json::from_str(&body).unwrap();
+    assert_eq!(v["source"], "optimal");
+    assert!(v.get("predicted_duration").is_none() && v.get("novelty").is_none());
+    assert!(v["duration"].as_f64().unwrap() > 0.0);
+    assert!(v["peak_torque_utilization"].as_f64().unwrap() <= 1.05);
+    // Without the fallback the same query is refused, naming the input.
+    let (ok, _, stderr) = plan_carrying("4.5", &["--no-fallback"]);
+    assert!(!ok && stderr.contains("payload"), "{stderr}");
+    let _ = std::fs::remove_dir_all(&dir);
+}

@@ -121,9 +121,13 @@ pub struct PlanOutput {
     pub trajectory: Trajectory,
     /// The end-state-corrected primitive the trajectory decodes (with `time_warp`, at
     /// `time_scaling`); with
-    /// [`Source::Optimal`] the prediction that warm-started the optimal planner.
+    /// [`Source::Optimal`] the prediction that warm-started the optimal planner (its duration
+    /// NaN when there was none; then absent from the serialised output).
+    #[serde(skip_serializing_if = "no_prediction", default = "empty_primitive")]
     pub primitive: Primitive,
-    /// Duration predicted by the GP (s).
+    /// Duration predicted by the GP (s; NaN, and absent from the serialised output, when the
+    /// model made no prediction).
+    #[serde(skip_serializing_if = "is_nan", default = "nan")]
     pub predicted_duration: f64,
     /// Final duration (s) = predicted duration x time scaling.
     pub duration: f64,
@@ -157,9 +161,12 @@ pub struct PlanOutput {
     /// correction ran (0: it did not, see [`PlanSettings::max_torque_correction`]).
     #[serde(default)]
     pub torque_correction: f64,
-    /// Novelty in [0, 1] (NaN with [`NoveltyMode::Off`]).
+    /// Novelty in [0, 1] (NaN with [`NoveltyMode::Off`] or when the model was not asked; then
+    /// absent from the serialised output).
+    #[serde(skip_serializing_if = "is_nan", default = "nan")]
     pub novelty: f64,
     /// Predictive standard deviation of the duration (s), with [`NoveltyMode::Variance`].
+    #[serde(skip_serializing_if = "Option::is_none", default)]
     pub duration_std: Option<f64>,
     /// Non-fatal findings.
     pub warnings: Warnings,
@@ -168,6 +175,27 @@ pub struct PlanOutput {
     /// What the plan took (decodes, corrections, checks).
     #[serde(default)]
     pub work: PlanWork,
+}
+
+fn nan() -> f64 {
+    f64::NAN
+}
+
+fn is_nan(v: &f64) -> bool {
+    v.is_nan()
+}
+
+fn no_prediction(p: &Primitive) -> bool {
+    p.duration.is_nan()
+}
+
+fn empty_primitive() -> Primitive {
+    Primitive {
+        duration: f64::NAN,
+        y_init: Vec::new(),
+        goal: Vec::new(),
+        weights: tomp_dmp3::Weights::zeros(0, 0),
+    }
 }
 
 impl PlanOutput {
