@@ -77,7 +77,8 @@ pub fn dmp_err(e: tomp_dmp3::Error) -> PyErr {
     PyValueError::new_err(e.to_string())
 }
 
-/// An inverse-kinematics error (not an OPW arm, bad pose) as `ValueError`.
+/// An inverse-kinematics error (an arm without the solver's geometry, bad pose or settings) as
+/// `ValueError`.
 pub fn ik_err(e: IkError) -> PyErr {
     PyValueError::new_err(e.to_string())
 }

@@ -5,13 +5,15 @@
 //! submodule):
 //!
 //! - [`robot::Robot`] (`tomp.Robot`): a `tomp_dynamics::Model` and its `Data`: limits, payload,
-//!   `rnea`, `crba`, `aba`, forward kinematics and analytic (OPW) inverse kinematics; vectors in and
-//!   out as 1-D numpy arrays, batches as 2-D (`(K, nv)`).
+//!   `rnea`, `crba`, `aba`, forward kinematics and inverse kinematics (analytic OPW and UR,
+//!   numeric); vectors in and out as 1-D numpy arrays, batches as 2-D (`(K, nv)`).
 //! - [`optimal::optimal`] (`tomp.optimal`): one time-optimal, torque-limited motion (tomp-optimal),
 //!   sampled like `tomp optimal --json`.
 //! - [`planner::Planner`] (`tomp.Planner`): the learned planner; `plan` releases the GIL and reuses
 //!   a pool of per-thread workspaces, `plan_batch` plans on every core (rayon) without the GIL.
 //! - [`dmp3`] (`tomp.dmp3`): the DMP³ codec, without any robot.
+//! - [`cli::main`] (`tomp._tomp.main`): the `tomp` command line (crate tomp-cli), the entry point
+//!   of the wheel's `tomp` console script.
 //!
 //! **Errors.** Every Rust error becomes a Python exception carrying the Rust message
 //! ([`errors`]): `ValueError` for bad input, `OSError` (its `FileNotFoundError` /
@@ -38,6 +40,7 @@
 #![deny(missing_docs)]
 
 pub mod arrays;
+pub mod cli;
 pub mod convert;
 pub mod dmp3;
 pub mod errors;
@@ -65,6 +68,7 @@ fn _tomp(m: &Bound<'_, PyModule>) -> PyResult<()> {
     m.add_class::<dmp3::DecodedTrajectory>()?;
     m.add_function(wrap_pyfunction!(dmp3::encode, m)?)?;
     m.add_function(wrap_pyfunction!(dmp3::decode, m)?)?;
+    m.add_function(wrap_pyfunction!(cli::main, m)?)?;
     m.add_function(wrap_pyfunction!(_raise_rust_panic, m)?)?;
     Ok(())
 }

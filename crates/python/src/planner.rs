@@ -137,6 +137,8 @@ fn plan_pooled(
 pub struct Planner {
     inner: Arc<tomp_planner::Planner>,
     pool: Arc<Pool>,
+    /// The model file's header (writer, URDF hash), for `info`.
+    header: tomp_planner::ModelHeader,
 }
 
 fn warning_names(w: &tomp_planner::Warnings, dof: usize) -> Vec<String> {
@@ -243,14 +245,17 @@ impl Planner {
             Some(s) => Some(overlay(&PlanSettings::default(), Some(s), "settings")?),
             None => None,
         };
-        let p = py
+        let (header, p) = py
             .detach(|| {
                 catch(|| {
-                    let p = tomp_planner::Planner::load(&path)?;
-                    match settings {
-                        Some(s) => p.with_settings(s),
-                        None => Ok(p),
-                    }
+                    // `tomp_planner::Planner::load`, keeping the header.
+                    let (header, model) = tomp_planner::TrainedModel::load(&path)?;
+                    let p = tomp_planner::Planner::from_trained(model)?;
+                    let p = match settings {
+                        Some(s) => p.with_settings(s)?,
+                        None => p,
+                    };
+                    Ok::<_, PlanError>((header, p))
                 })
             })
             .map_err(panicked)?
@@ -258,6 +263,7 @@ impl Planner {
         Ok(Planner {
             inner: Arc::new(p),
             pool: Arc::new(Pool::default()),
+            header,
         })
     }
 
@@ -511,6 +517,21 @@ impl Planner {
     #[getter]
     fn velocity_limits<'py>(&self, py: Python<'py>) -> Bound<'py, PyArray1<f64>> {
         vec1(py, self.inner.velocity_limits())
+    }
+
+    /// What the model file was trained for, as a dict: the data of `tomp model info --json`
+    /// (writer, format_version, robot_name, urdf_sha256, scenario, joint_names,
+    /// training_queries, inputs (a list of dicts: name, min, max, tolerance, constant and, for
+    /// an input that is not constant, length_scale), payload_range, duration_range,
+    /// torque_scale, dt, dmp_basis, inducing_points and, for compressed weights, components).
+    /// Pairs such as payload_range are lists, as in the JSON.
+    #[getter]
+    fn info<'py>(&self, py: Python<'py>) -> PyResult<Bound<'py, PyAny>> {
+        let info =
+            tomp_planner::ModelInfo::new(&self.header, self.inner.model()).map_err(plan_err)?;
+        let json = serde_json::to_value(&info)
+            .map_err(|e| PyValueError::new_err(format!("model info: {e}")))?;
+        from_json(py, &json)
     }
 
     /// The plan settings (a dict; the keys `Planner.load(settings=...)` accepts).

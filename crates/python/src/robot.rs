@@ -7,7 +7,10 @@ use numpy::{PyArray1, PyArray2, PyArrayDyn};
 use pyo3::exceptions::PyValueError;
 use pyo3::prelude::*;
 use pyo3::types::PyDict;
-use tomp_dynamics::ik::{Configuration, Elbow, OpwParameters, Shoulder, Wrist, opw_inverse_with};
+use tomp_dynamics::ik::{
+    Configuration, DlsSettings, DlsStatus, Elbow, OpwParameters, Shoulder, UrParameters, Wrist,
+    ik_dls, opw_inverse_with, ur_inverse,
+};
 use tomp_dynamics::{ChainSpec, Data, Friction, Model};
 
 /// A payload rigidly attached to the tip link: mass (kg), centre of mass in the tip-link frame
@@ -134,6 +137,8 @@ pub struct Robot {
     data: Data,
     /// OPW parameters, extracted on the first `ik` call (or the reason the arm is not OPW).
     opw: Option<Result<OpwParameters, String>>,
+    /// UR parameters, extracted on the first `ik(kind="ur")` call (or why the arm is not UR).
+    ur: Option<Result<UrParameters, String>>,
 }
 
 impl Robot {
@@ -144,6 +149,7 @@ impl Robot {
             model,
             data,
             opw: None,
+            ur: None,
         }
     }
 
@@ -210,6 +216,89 @@ impl Robot {
             Ok(p) => Ok(p),
             Err(m) => Err(PyValueError::new_err(m.clone())),
         }
+    }
+}
+
+impl Robot {
+    fn ur(&mut self) -> PyResult<&UrParameters> {
+        if self.ur.is_none() {
+            let r = guard(|| Ok(UrParameters::from_model(&self.model).map_err(|e| e.to_string())))?;
+            self.ur = Some(r);
+        }
+        match self.ur.as_ref().expect("set above") {
+            Ok(p) => Ok(p),
+            Err(m) => Err(PyValueError::new_err(m.clone())),
+        }
+    }
+}
+
+impl Robot {
+    /// `ik(kind="numeric")`: damped least squares from `seed`, `hold` joints fixed.
+    fn ik_numeric<'py>(
+        &mut self,
+        py: Python<'py>,
+        pose: &Isometry3<f64>,
+        seed: &Bound<'py, PyAny>,
+        hold: &[String],
+        position_tolerance: f64,
+    ) -> PyResult<Option<Bound<'py, PyArray1<f64>>>> {
+        let nv = self.model.nv;
+        let seed = arrays::vector(seed, "seed", Some(nv))?;
+        if !(position_tolerance.is_finite() && position_tolerance > 0.0) {
+            return Err(PyValueError::new_err(format!(
+                "position_tolerance = {position_tolerance} must be finite and > 0"
+            )));
+        }
+        let mut locked = Vec::with_capacity(hold.len());
+        for name in hold {
+            let j = self
+                .model
+                .joint_names
+                .iter()
+                .position(|x| x == name)
+                .ok_or_else(|| {
+                    PyValueError::new_err(format!(
+                        "hold names `{name}`, not a joint of the chain ({})",
+                        self.model.joint_names.join(", ")
+                    ))
+                })?;
+            locked.push(j);
+        }
+        // The settings of the pipeline's numeric solver (crates/active, PoseSolver::new).
+        let settings = DlsSettings {
+            locked_joints: locked,
+            position_tolerance: position_tolerance.min(1e-10),
+            ..DlsSettings::default()
+        };
+        let (model, data) = (&self.model, &mut self.data);
+        let q = guard(|| {
+            let sol = ik_dls(model, data, pose, &seed, &settings).map_err(ik_err)?;
+            let r = sol.report;
+            let ok = r.status == DlsStatus::Converged
+                || (r.position_error <= position_tolerance
+                    && r.orientation_error <= position_tolerance);
+            Ok(ok.then_some(sol.q))
+        })?;
+        Ok(q.map(|q| vec1(py, &q)))
+    }
+}
+
+/// The inverse-kinematics solver of `Robot.ik` (a scenario's `[robot] ik`).
+#[derive(Clone, Copy, PartialEq, Eq)]
+enum IkKind {
+    Opw,
+    Ur,
+    Numeric,
+}
+
+fn ik_kind(kind: &str) -> PyResult<IkKind> {
+    match kind.to_ascii_lowercase().as_str() {
+        "opw" => Ok(IkKind::Opw),
+        "ur" => Ok(IkKind::Ur),
+        "numeric" => Ok(IkKind::Numeric),
+        _ => Err(PyValueError::new_err(format!(
+            "kind {kind:?}: expected \"opw\", \"ur\" or \"numeric\" (a scenario's [robot] ik)"
+        ))),
     }
 }
 
@@ -615,42 +704,106 @@ impl Robot {
         })
     }
 
-    /// ik(pose, configuration="front-up-noflip", reference=None) -> q or None: analytic inverse
-    /// kinematics of an ortho-parallel 6R arm (OPW) for a 4x4 tool pose in the base frame, in
-    /// the given arm configuration ("shoulder-elbow-wrist": front|back, up|down, noflip|flip, or
-    /// an index 0..8). Joints with a range wider than one turn: with `reference` (a (6,)
-    /// configuration, e.g. the current one) the representation within limits nearest to it,
-    /// otherwise the one nearest to the middle of each range. None if the pose is out of reach
-    /// in that configuration or outside the joint limits. Raises ValueError if the robot is not
-    /// an OPW arm or the pose is not a rigid transform.
-    #[pyo3(signature = (pose, configuration = None, reference = None))]
+    /// ik(pose, configuration="front-up-noflip", reference=None, *, kind="opw", seed=None,
+    /// hold=(), position_tolerance=1e-9) -> q or None: inverse kinematics of a 4x4 tool pose in
+    /// the base frame with the solver a scenario's `[robot] ik` names.
+    ///
+    /// kind "opw" (analytic, ortho-parallel 6R arms with a spherical wrist: ABB, KUKA, Fanuc,
+    /// Stäubli) and "ur" (analytic, Universal-Robots-shaped 6R arms: axes 2-4 parallel, offset
+    /// wrist): the solution in the arm configuration `configuration` ("shoulder-elbow-wrist":
+    /// front|back, up|down, noflip|flip, or an index 0..8; default "front-up-noflip"). Joints with
+    /// a range wider than one turn: with `reference` (a (6,) configuration, e.g. the current one)
+    /// the representation within limits nearest to it, otherwise the one nearest to the middle of
+    /// each range. None if the pose is out of reach in that configuration or outside the joint
+    /// limits. ValueError if the arm does not have the solver's geometry.
+    ///
+    /// kind "numeric" (damped least squares, any chain; what the pipeline runs for
+    /// `ik = "numeric"`): starts from `seed` (required, (nv,) rad), which picks the branch (no
+    /// `configuration` or `reference`); keeps every iterate within the joint limits; the joints
+    /// named in `hold` (URDF joint names, e.g. the redundancy joint of a 7-joint arm) stay at their
+    /// seed value. The result is returned when the solver converged or both the position error
+    /// (m) and the orientation error (rad) are at most `position_tolerance`, as for a scenario's
+    /// `[robot.numeric]`; None otherwise.
+    ///
+    /// Raises ValueError for a pose that is not a rigid transform or bad arguments.
+    #[pyo3(signature = (
+        pose,
+        configuration = None,
+        reference = None,
+        *,
+        kind = "opw",
+        seed = None,
+        hold = Vec::new(),
+        position_tolerance = 1e-9
+    ))]
+    #[allow(clippy::too_many_arguments)]
     fn ik<'py>(
         &mut self,
         py: Python<'py>,
         pose: &Bound<'py, PyAny>,
         configuration: Option<&Bound<'py, PyAny>>,
         reference: Option<&Bound<'py, PyAny>>,
+        kind: &str,
+        seed: Option<&Bound<'py, PyAny>>,
+        hold: Vec<String>,
+        position_tolerance: f64,
     ) -> PyResult<Option<Bound<'py, PyArray1<f64>>>> {
+        let kind = ik_kind(kind)?;
         let iso = pose_of(pose)?;
-        let config = match configuration.filter(|c| !c.is_none()) {
+        let configuration = configuration.filter(|c| !c.is_none());
+        let reference = reference.filter(|r| !r.is_none());
+        let seed = seed.filter(|s| !s.is_none());
+        if kind == IkKind::Numeric {
+            if configuration.is_some() || reference.is_some() {
+                return Err(PyValueError::new_err(
+                    "kind=\"numeric\" takes no configuration or reference: the seed picks the branch",
+                ));
+            }
+            let seed = seed.ok_or_else(|| {
+                PyValueError::new_err("kind=\"numeric\" needs seed=, a (nv,) joint vector")
+            })?;
+            return self.ik_numeric(py, &iso, seed, &hold, position_tolerance);
+        }
+        if seed.is_some() || !hold.is_empty() {
+            return Err(PyValueError::new_err(
+                "seed and hold are for kind=\"numeric\"; the analytic solvers take configuration and reference",
+            ));
+        }
+        let config = match configuration {
             Some(c) => configuration_of(c)?,
             None => Configuration::ALL[0],
         };
-        let reference = match reference.filter(|r| !r.is_none()) {
+        let reference = match reference {
             Some(r) => {
                 let v = arrays::vector(r, "reference", Some(6))?;
                 Some([v[0], v[1], v[2], v[3], v[4], v[5]])
             }
             None => None,
         };
-        let params = self.opw()?.clone();
-        let q = guard(|| {
-            let sol = opw_inverse_with(&params, &iso, config).map_err(ik_err)?;
-            Ok(sol.and_then(|s| match reference {
-                Some(r) => params.closest_equivalent(&s.q, &r),
-                None => s.within_limits.then_some(s.q),
-            }))
-        })?;
+        let q = if kind == IkKind::Opw {
+            let params = self.opw()?.clone();
+            guard(|| {
+                let sol = opw_inverse_with(&params, &iso, config).map_err(ik_err)?;
+                Ok(sol.and_then(|s| match reference {
+                    Some(r) => params.closest_equivalent(&s.q, &r),
+                    None => s.within_limits.then_some(s.q),
+                }))
+            })?
+        } else {
+            let params = self.ur()?.clone();
+            guard(|| {
+                // All branches, then the one asked for (as the pipeline's pools do): a pose near a
+                // singularity still has a solution, where `ur_inverse_with` refuses it.
+                let sol = ur_inverse(&params, &iso)
+                    .map_err(ik_err)?
+                    .get(config)
+                    .copied();
+                Ok(sol.and_then(|s| match reference {
+                    Some(r) => params.closest_equivalent(&s.q, &r),
+                    None => s.within_limits.then_some(s.q),
+                }))
+            })?
+        };
         Ok(q.map(|q| vec1(py, &q)))
     }
 }

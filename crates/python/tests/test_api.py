@@ -16,10 +16,30 @@ def public(obj):
     return [n for n in dir(obj) if not n.startswith("_")]
 
 
+def is_typed_dict(node: ast.ClassDef) -> bool:
+    return any(isinstance(b, ast.Name) and b.id == "TypedDict" for b in node.bases)
+
+
+def typed_dicts() -> dict[str, dict[str, str]]:
+    """The stub-only TypedDicts: name -> {key: annotation}."""
+    tree = ast.parse(STUB.read_text())
+    return {
+        node.name: {
+            n.target.id: ast.unparse(n.annotation)
+            for n in node.body
+            if isinstance(n, ast.AnnAssign) and isinstance(n.target, ast.Name)
+        }
+        for node in tree.body
+        if isinstance(node, ast.ClassDef) and is_typed_dict(node)
+    }
+
+
 def stub_names():
     tree = ast.parse(STUB.read_text())
     top: dict[str, set[str] | None] = {}
     for node in tree.body:
+        if isinstance(node, ast.ClassDef) and is_typed_dict(node):
+            continue  # types of the stubs only (settings dicts), not in the module
         if isinstance(node, ast.ClassDef):
             top[node.name] = {
                 n.name
@@ -72,3 +92,28 @@ def test_a_rust_panic_is_a_runtime_error():
 
     with pytest.raises(RuntimeError, match=r"internal error in tomp \(Rust panic\): boom"):
         ext._raise_rust_panic("boom")
+
+
+def test_settings_typed_dicts_have_the_rust_keys(planner, model_path, urdf):
+    """The TypedDicts of the stubs name exactly the keys the Rust settings structs serialise
+    (what `overlay` accepts), nested dicts included."""
+    import numpy as np
+
+    td = typed_dicts()
+    dmp = tomp.dmp3.Dmp().settings
+    assert set(td["DmpSettings"]) == set(dmp)
+    assert set(td["DmpFitSettings"]) == set(dmp["fit"])
+    assert set(planner.dmp_settings) == set(dmp)
+    plan = planner.settings
+    assert set(td["PlanSettings"]) == set(plan)
+    assert set(td["OptimalSettings"]) == set(plan["fallback_settings"])
+    robot = tomp.Robot.from_urdf(urdf)
+    res = tomp.optimal(robot, np.zeros(6), np.full(6, 0.1))
+    assert set(td["OptimalSettings"]) == set(res.settings)
+    info = planner.info
+    assert set(td["ModelInfo"]) - {"components"} <= set(info) <= set(td["ModelInfo"])
+    for i in info["inputs"]:
+        assert set(td["InputInfo"]) - {"length_scale"} <= set(i) <= set(td["InputInfo"])
+    # Every key is accepted back (the defaults round-trip).
+    assert tomp.Planner.load(model_path, settings=plan).settings == plan
+    assert tomp.dmp3.Dmp(dmp).settings == dmp

@@ -303,3 +303,32 @@ def test_held_joint_is_a_constant_with_its_tolerance(planner, queries, cli, mode
     b = planner.plan(noisy, q_goal, payload=payload)
     assert a.source == b.source == "learned"
     assert abs(b.duration - a.duration) / a.duration < 1e-3
+
+
+def test_info_is_the_cli_model_info(planner, cli, model_path):
+    info = planner.info
+    assert len(info["joint_names"]) == planner.dof == 6
+    assert info["robot_name"] == planner.robot_name
+    assert info["scenario"] == planner.scenario
+    assert info["training_queries"] == planner.training_queries
+    inputs = info["inputs"]
+    assert len(inputs) == 13
+    assert [i["min"] for i in inputs] == planner.input_min.tolist()
+    assert [i["max"] for i in inputs] == planner.input_max.tolist()
+    assert [i["tolerance"] for i in inputs] == planner.input_tolerance.tolist()
+    assert [i["constant"] for i in inputs] == planner.fixed_inputs
+    assert all(("length_scale" in i) != i["constant"] for i in inputs)
+    assert [i["name"] for i in inputs] == (
+        [f"q_start[{j}]" for j in range(6)] + [f"q_goal[{j}]" for j in range(6)] + ["payload"]
+    )
+    assert tuple(info["payload_range"]) == planner.payload_range
+    assert tuple(info["duration_range"]) == planner.duration_range
+    assert info["dt"] == planner.dt
+    assert info["dmp_basis"] == planner.dmp_settings["n_basis"]
+    out = subprocess.run(
+        [str(cli), "model", "info", str(model_path), "--json"],
+        capture_output=True,
+        text=True,
+        check=True,
+    )
+    assert info == json.loads(out.stdout)

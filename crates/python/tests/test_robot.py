@@ -160,3 +160,103 @@ def test_ik_of_a_non_opw_arm_is_a_value_error():
     pose = ur.forward_kinematics(np.zeros(ur.nv))
     with pytest.raises(ValueError, match="ortho-parallel"):
         ur.ik(pose, 0)
+
+
+def pose_error(a, b):
+    """Largest entry of the difference of two 4x4 poses."""
+    return float(np.abs(np.asarray(a) - np.asarray(b)).max())
+
+
+def test_ur_ik_of_the_ur5e():
+    from conftest import ROOT
+
+    ur = tomp.Robot.from_urdf(ROOT / "fixtures" / "robots" / "ur5e.urdf")
+    rng = np.random.default_rng(11)
+    solved = 0
+    for _ in range(8):
+        q = rng.uniform(-2.5, 2.5, ur.nv)
+        pose = ur.forward_kinematics(q)
+        sols = [ur.ik(pose, c, reference=q, kind="ur") for c in range(8)]
+        found = [s for s in sols if s is not None]
+        assert found
+        for s in found:
+            assert pose_error(ur.forward_kinematics(s), pose) < 1e-9
+        best = min(found, key=lambda s: np.abs(s - q).max())
+        np.testing.assert_allclose(best, q, rtol=0, atol=1e-8)
+        solved += len(found)
+    assert solved >= 8
+    # The configuration by name, the kind case-insensitive; out of reach is None.
+    q = np.array([0.3, -1.2, 1.4, -1.5, -1.4, 0.4])
+    pose = ur.forward_kinematics(q)
+    named = ur.ik(pose, ur_config_name(ur, pose, q), kind="UR")
+    assert named is not None and pose_error(ur.forward_kinematics(named), pose) < 1e-9
+    far = pose.copy()
+    far[:3, 3] = [5.0, 0.0, 0.0]
+    assert all(ur.ik(far, c, kind="ur") is None for c in range(8))
+    # The IRB 1100 is not UR-shaped; the UR5e is not OPW.
+    irb = tomp.Robot.from_urdf(robot_urdf())
+    with pytest.raises(ValueError, match="UR-shaped"):
+        irb.ik(irb.forward_kinematics(np.zeros(6)), 0, kind="ur")
+    with pytest.raises(ValueError, match="ortho-parallel"):
+        ur.ik(pose, 0, kind="opw")
+    with pytest.raises(ValueError, match="numeric"):
+        ur.ik(pose, 0, kind="ur", seed=q)
+    with pytest.raises(ValueError, match="expected"):
+        ur.ik(pose, 0, kind="dls")
+
+
+def ur_config_name(robot, pose, q):
+    """The name of the configuration whose solution is q."""
+    names = [
+        f"{s}-{e}-{w}"
+        for s in ("front", "back")
+        for e in ("up", "down")
+        for w in ("noflip", "flip")
+    ]
+    for c, name in enumerate(names):
+        sol = robot.ik(pose, c, reference=q, kind="ur")
+        if sol is not None and np.abs(sol - q).max() < 1e-8:
+            assert np.array_equal(robot.ik(pose, name, reference=q, kind="ur"), sol)
+            return name
+    raise AssertionError("no configuration reproduces q")
+
+
+def test_numeric_ik_of_the_panda_from_a_seed():
+    from conftest import ROOT
+
+    panda = tomp.Robot.from_urdf(ROOT / "fixtures" / "robots" / "franka_panda_dh.urdf")
+    assert panda.nv == 7
+    lo, hi = panda.lower, panda.upper
+    q = lo + (hi - lo) * np.array([0.55, 0.6, 0.45, 0.3, 0.5, 0.6, 0.4])
+    pose = panda.forward_kinematics(q)
+    seed = np.clip(q + 0.15, lo, hi)
+    sol = panda.ik(pose, kind="numeric", seed=seed)
+    assert sol is not None and sol.shape == (7,)
+    assert pose_error(panda.forward_kinematics(sol), pose) < 1e-9
+    assert np.all(sol >= lo) and np.all(sol <= hi)
+    # Holding the redundancy joint at its seed value: a 6-joint problem.
+    seed[2] = q[2]
+    held = panda.ik(pose, kind="numeric", seed=seed, hold=[panda.joint_names[2]])
+    assert held is not None
+    assert held[2] == seed[2]
+    assert pose_error(panda.forward_kinematics(held), pose) < 1e-9
+    # Out of reach: None, not an exception.
+    far = pose.copy()
+    far[:3, 3] = [3.0, 0.0, 0.0]
+    assert panda.ik(far, kind="numeric", seed=seed) is None
+    with pytest.raises(ValueError, match="seed"):
+        panda.ik(pose, kind="numeric")
+    with pytest.raises(ValueError, match="seed"):
+        panda.ik(pose, kind="numeric", seed=seed[:6])
+    with pytest.raises(ValueError, match="configuration"):
+        panda.ik(pose, 0, kind="numeric", seed=seed)
+    with pytest.raises(ValueError, match="not a joint"):
+        panda.ik(pose, kind="numeric", seed=seed, hold=["elbow"])
+    with pytest.raises(ValueError, match="position_tolerance"):
+        panda.ik(pose, kind="numeric", seed=seed, position_tolerance=0.0)
+    # The IRB 1100 numerically from a perturbed solution: the analytic answer.
+    irb = tomp.Robot.from_urdf(robot_urdf())
+    q6 = np.array([0.3, 0.2, -0.4, 0.5, 0.6, -0.7])
+    p6 = irb.forward_kinematics(q6)
+    num = irb.ik(p6, kind="numeric", seed=q6 + 0.05)
+    np.testing.assert_allclose(num, irb.ik(p6, "front-up-noflip"), rtol=0, atol=1e-8)

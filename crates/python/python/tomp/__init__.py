@@ -3,10 +3,12 @@
 The Python face of the tomp Rust workspace (PyO3 bindings, numpy in and out):
 
 - ``tomp.Robot``: rigid-body model from URDF (limits, payload, rnea, crba, aba,
-  forward kinematics, analytic inverse kinematics).
+  forward kinematics, inverse kinematics: analytic OPW and UR, numeric).
 - ``tomp.optimal``: one time-optimal, torque-limited motion (the ground truth).
 - ``tomp.Planner``: the learned planner of a model file (``plan``, ``plan_batch``).
 - ``tomp.dmp3``: the DMP3 trajectory codec, usable without a robot.
+- the ``tomp`` command (installed with the package; ``tomp --help``): the same
+  command line as the Rust binary.
 
 Errors: ``ValueError`` for bad input, ``OSError`` (``FileNotFoundError``, ...)
 for files, ``tomp.PlanningError`` (a ``RuntimeError``) when a valid query has no

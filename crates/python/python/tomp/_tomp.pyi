@@ -4,7 +4,7 @@ from __future__ import annotations
 
 from collections.abc import Mapping, Sequence
 from os import PathLike
-from typing import Any, overload
+from typing import Any, Literal, NoReturn, NotRequired, TypedDict
 
 import numpy as np
 import numpy.typing as npt
@@ -14,8 +14,201 @@ F64 = npt.NDArray[np.float64]
 State = tuple[F64, F64, F64]
 """(q, qd, qdd): arrays of shape (dof,), or (len(t), dof) for an array of times."""
 Query = tuple[ArrayLike, ArrayLike, float] | Mapping[str, Any]
+IkKind = Literal["opw", "ur", "numeric"]
+"""The inverse-kinematics solvers of a scenario's `[robot] ik`."""
 
 __version__: str
+
+# Settings dictionaries (stub-only types: `from tomp._tomp import PlanSettings` under
+# `typing.TYPE_CHECKING`). The keys are the serde fields of the Rust settings structs; every key
+# is optional in an argument (it is overlaid on the Rust defaults, nested dicts merge), an unknown
+# key or a value of the wrong type is a ValueError. The `settings` properties return every key.
+# Enums are spelt as serde spells them: a unit variant as its name ("Structured"), a variant
+# with fields as a one-key dict ({"Clustered": {"strength": 0.3}}).
+
+class OptimalSettings(TypedDict, total=False):
+    """Settings of the optimal planner (`tomp_optimal::Settings`): `tomp.optimal(settings=...)`,
+    `OptimalResult.settings`, PlanSettings' `fallback_settings`."""
+
+    intervals: int
+    """Transcription intervals N. Default 32."""
+    torque_scale: float
+    """Torque limit scale in (0, 1] (backoff). Default 1."""
+    jerk_limit: float
+    """Jerk limit of every joint when `jerk_limits` is None (rad/s³). Default 5000."""
+    jerk_limits: list[float] | None
+    """Per-joint jerk limits, length nv (rad/s³); overrides `jerk_limit`. Default None."""
+    jerk_penalty: float
+    """Weight of the jerk regulariser. Default 1e-6."""
+    max_iterations: int
+    """SQP iterations per attempt. Default 80."""
+    max_refinements: int
+    """Sampled-check refinements. Default 6."""
+    tol_step: float
+    """Convergence: relative change of the time variable. Default 2e-5."""
+    tol_feasibility: float
+    """Convergence: largest scaled constraint violation at the knots. Default 3e-4."""
+    check_dt: float
+    """Sampling period of the post-solve check (s). Default 1e-3."""
+    check_tolerance: float
+    """Largest sampled utilisation the check accepts. Default 1.001."""
+    retries: int
+    """Extra attempts from a slower start. Default 2."""
+    friction_window: float
+    """Velocity window of the Coulomb-friction rows (rad/s). Default 0.2."""
+    verbose: bool
+    """One line per SQP iteration on stderr. Default False."""
+    qp_solver: Literal["Structured", "Clarabel"]
+    """QP solver of the SQP iterations. Default "Structured"."""
+
+class PlanSettings(TypedDict, total=False):
+    """Settings of the learned planner (`tomp_planner::PlanSettings`): `Planner.load(settings=...)`,
+    `Planner.settings`."""
+
+    torque_margin: float
+    """Allowed torque violation: |tau| <= (1 + margin) tau_max. Default 0.05."""
+    max_time_scaling: float
+    """Largest time scaling (>= 1) before PlanningError. Default 3."""
+    scaling_tolerance: float
+    """Relative tolerance of the time-scaling search. Default 1e-3."""
+    out_of_range_is_error: bool
+    """An input outside the training range is an error, not a warning. Default False."""
+    range_tolerance: float
+    """Slack on the training range, fraction of each input's range. Default 0.01."""
+    novelty: Literal["Off", "KernelProxy", "Variance"]
+    """Novelty measurement. Default "KernelProxy"."""
+    novelty_threshold: float
+    """Novelty above this (in [0, 1]) is flagged. Default 0.5."""
+    novelty_is_error: bool
+    """High novelty is an error, not a warning. Default False."""
+    end_position_tolerance: float
+    """Largest |q(T) - q_goal| accepted (rad). Default 1e-4."""
+    end_velocity_tolerance: float
+    """Largest |qd(T)| accepted (rad/s). Default 1e-3."""
+    max_limit_correction: float
+    """Largest excursion beyond a position limit the planner corrects (rad). Default 0.2."""
+    max_speed_correction: float
+    """Largest relative velocity-limit overshoot removed by changing the weights. Default 0.5."""
+    max_torque_correction: float
+    """Largest relative torque excess first removed by changing the weights. Default 1."""
+    single_precision_weights: bool
+    """The GP mean reads f32 copies of its weights. Default True."""
+    slowdown_ramp: float
+    """Ramp duration of the local slow-down (s; 0 disables). Default 0.05."""
+    time_scaling: Literal["Prolong", "ToLimit"]
+    """What the time scaling aims for. Default "Prolong"."""
+    target_utilization: float
+    """With "ToLimit": the peak torque utilisation aimed at. Default 1."""
+    min_time_scaling: float
+    """With "ToLimit": the smallest time-scaling factor. Default 0.8."""
+    fallback: Literal["optimal", "refuse", "warn"]
+    """What happens to a query the model cannot be trusted with. Default "optimal"."""
+    fallback_settings: OptimalSettings
+    """Settings of the optimal planner the fallback runs."""
+    still_tolerance: float
+    """A joint whose start and goal differ by at most this stays exactly still (rad). Default 1e-9."""
+    hold_still_joints: bool
+    """Hold a joint whose start is its goal in a moving plan. Default True."""
+    hold_still_tolerance: float
+    """Start-goal difference up to which `hold_still_joints` holds a joint (rad). Default 1e-3."""
+    check_rate_hz: float
+    """Rate at which every plan is also checked between its samples (Hz; 0: samples only).
+    Default 1000."""
+
+class DmpFitSettings(TypedDict, total=False):
+    """The fit of `Dmp.encode` (`tomp_dmp3::FitSettings`), DmpSettings' `fit`."""
+
+    method: Literal["Pointwise", "Lwr", "Decoder"]
+    """Fit method. Default "Decoder"."""
+    ridge: float
+    """Relative ridge. Default 1e-9."""
+    weight_position: float
+    """Weight of the position rows. Default 1."""
+    weight_velocity: float
+    """Weight of the velocity rows. Default 1."""
+    weight_acceleration: float
+    """Weight of the acceleration rows. Default 0.01."""
+    exact_end_state: bool
+    """Enforce the end state exactly. Default True."""
+    minimax_iterations: int
+    """Lawson reweighting iterations of the decoder fit. Default 0."""
+    row_scale: Literal["Absolute", "Peak"]
+    """Scaling of the decoder-fit rows. Default "Absolute"."""
+
+class _Strength(TypedDict):
+    strength: float
+
+class DmpClusteredCentres(TypedDict):
+    """Centres denser near both ends, strength in [0, 1) (0 is uniform)."""
+
+    Clustered: _Strength
+
+class _Decay(TypedDict):
+    decay: float
+
+class DmpExponentialPhase(TypedDict):
+    """Phase x = exp(-decay s), decay > 0."""
+
+    Exponential: _Decay
+
+class DmpSettings(TypedDict, total=False):
+    """Settings of the DMP3 codec (`tomp_dmp3::Settings`): `Dmp(settings)`, `encode`, `decode`,
+    `Dmp.settings`, `Planner.dmp_settings`."""
+
+    n_basis: int
+    """Basis functions per joint, M (>= 2). Default 30."""
+    p: float
+    """Pole magnitude (> 0). Default 11."""
+    phase: Literal["Linear"] | DmpExponentialPhase
+    """Phase variant. Default "Linear"."""
+    width: float
+    """Width factor of the basis functions (> 0). Default 1."""
+    centres: Literal["Uniform"] | DmpClusteredCentres
+    """Placement of the basis centres. Default {"Clustered": {"strength": 0.3}}."""
+    spatial_factor: bool
+    """Multiply the forcing by g - y_init. Default False."""
+    spatial_floor: float
+    """Floor of |g - y_init| in the spatial factor (rad). Default 0.01."""
+    phase_factor: bool
+    """Multiply the forcing by the phase. Default False."""
+    time_scale: Literal["Duration", "Seconds"]
+    """Time scale of the gains. Default "Duration"."""
+    rk4_steps: int
+    """RK4 steps over the motion (>= M). Default 256."""
+    fit: DmpFitSettings
+    """Fit used by `encode`."""
+
+class InputInfo(TypedDict):
+    """One input of x = (q_start, q_goal, payload) in `Planner.info`."""
+
+    name: str
+    """`q_start[j]`, `q_goal[j]` or `payload`."""
+    min: float
+    max: float
+    tolerance: float
+    constant: bool
+    length_scale: NotRequired[float]
+    """Absent for a constant input."""
+
+class ModelInfo(TypedDict):
+    """`Planner.info`: the data of `tomp model info --json`."""
+
+    writer: str
+    format_version: int
+    robot_name: str
+    urdf_sha256: str
+    scenario: str
+    joint_names: list[str]
+    training_queries: int
+    inputs: list[InputInfo]
+    payload_range: list[float]
+    duration_range: list[float]
+    torque_scale: float
+    dt: float
+    dmp_basis: int
+    inducing_points: int
+    components: NotRequired[int]
+    """Principal components of the weights; absent for uncompressed weights."""
 
 class PlanningError(RuntimeError):
     """A valid query for which the planner found no admissible trajectory (infeasible within
@@ -136,12 +329,27 @@ class Robot:
         pose: ArrayLike,
         configuration: str | int | None = None,
         reference: ArrayLike | None = None,
+        *,
+        kind: IkKind = "opw",
+        seed: ArrayLike | None = None,
+        hold: Sequence[str] = (),
+        position_tolerance: float = 1e-9,
     ) -> F64 | None:
-        """Analytic OPW inverse kinematics of a 4x4 tool pose in the configuration
-        "shoulder-elbow-wrist" (front|back, up|down, noflip|flip; or an index 0..8; default
-        "front-up-noflip"). With `reference`, the representation within limits nearest to it.
-        None if out of reach in that configuration or outside the limits. ValueError for a
-        non-OPW arm or a pose that is not a rigid transform."""
+        """Inverse kinematics of a 4x4 tool pose (base frame) with the solver a scenario's
+        `[robot] ik` names.
+
+        kind "opw" (analytic, ortho-parallel 6R arms with a spherical wrist) and "ur" (analytic,
+        Universal-Robots-shaped 6R arms): the solution in `configuration` "shoulder-elbow-wrist"
+        (front|back, up|down, noflip|flip; or an index 0..8; default "front-up-noflip"). With
+        `reference`, the representation within limits nearest to it. None if out of reach in that
+        configuration or outside the limits. ValueError for an arm without the solver's geometry.
+
+        kind "numeric" (damped least squares, any chain): from `seed` ((nv,), required; no
+        `configuration` or `reference`), iterates kept within the joint limits, the joints named
+        in `hold` fixed at their seed value. The result when converged or both the position (m)
+        and orientation (rad) errors are at most `position_tolerance`, else None.
+
+        ValueError for a pose that is not a rigid transform or bad arguments."""
 
 class OptimalResult:
     """The result of `tomp.optimal`: status and the trajectory sampled at `dt` with torques.
@@ -184,7 +392,7 @@ class OptimalResult:
     def check_passed(self) -> bool:
         """Whether the 1 kHz limit check passed."""
     @property
-    def settings(self) -> dict[str, Any]:
+    def settings(self) -> OptimalSettings:
         """The solver settings used."""
     @property
     def times(self) -> F64:
@@ -204,10 +412,6 @@ class OptimalResult:
     @property
     def tau(self) -> F64:
         """Inverse-dynamics torques (N·m), (K, nv)."""
-    @overload
-    def at_time(self, t: float) -> State: ...
-    @overload
-    def at_time(self, t: ArrayLike) -> State: ...
     def at_time(self, t: float | ArrayLike) -> State:
         """Exact state (q, qd, qdd) at time t (clamped to [0, duration])."""
 
@@ -216,7 +420,7 @@ def optimal(
     q_start: ArrayLike,
     q_goal: ArrayLike,
     payload: float | Payload | None = None,
-    settings: Mapping[str, Any] | None = None,
+    settings: OptimalSettings | None = None,
     dt: float = 0.004,
 ) -> OptimalResult:
     """The fastest rest-to-rest motion that keeps every torque within settings["torque_scale"]
@@ -347,7 +551,7 @@ class Planner:
     `plan_batch` release the GIL."""
 
     @staticmethod
-    def load(path: str | PathLike[str], settings: Mapping[str, Any] | None = None) -> Planner:
+    def load(path: str | PathLike[str], settings: PlanSettings | None = None) -> Planner:
         """Loads a model file. FileNotFoundError / OSError for a missing, truncated, corrupted
         or foreign file; ValueError for invalid settings."""
     def plan(
@@ -420,19 +624,24 @@ class Planner:
     def velocity_limits(self) -> F64:
         """Velocity limits the plans are checked against (rad/s)."""
     @property
-    def settings(self) -> dict[str, Any]:
+    def info(self) -> ModelInfo:
+        """What the model file was trained for: the data of `tomp model info --json` (robot,
+        joint_names, inputs with their training range, tolerance, constant flag and length
+        scale, payload_range, sizes); pairs are lists, as in the JSON."""
+    @property
+    def settings(self) -> PlanSettings:
         """The plan settings."""
     @property
-    def dmp_settings(self) -> dict[str, Any]:
+    def dmp_settings(self) -> DmpSettings:
         """The model's DMP3 settings (for tomp.dmp3.Dmp)."""
 
 class Dmp:
     """A DMP3 codec with fixed settings."""
 
-    def __init__(self, settings: Mapping[str, Any] | None = None) -> None:
+    def __init__(self, settings: DmpSettings | None = None) -> None:
         """ValueError for unknown keys or invalid settings."""
     @property
-    def settings(self) -> dict[str, Any]:
+    def settings(self) -> DmpSettings:
         """The settings."""
     @property
     def n_basis(self) -> int:
@@ -513,7 +722,7 @@ def encode(
     qd: ArrayLike | None = None,
     qdd: ArrayLike | None = None,
     jerk: ArrayLike | None = None,
-    settings: Mapping[str, Any] | None = None,
+    settings: DmpSettings | None = None,
 ) -> Primitive:
     """Dmp(settings).encode(...)."""
 
@@ -522,6 +731,12 @@ def decode(
     dt: float = 0.004,
     tau: float = 1.0,
     tail: float = 0.0,
-    settings: Mapping[str, Any] | None = None,
+    settings: DmpSettings | None = None,
 ) -> DecodedTrajectory:
     """Dmp(settings).decode(...); pass the settings the primitive was encoded with."""
+
+def main() -> NoReturn:
+    """The `tomp` command line on `sys.argv` (the package's `tomp` console script; the same code
+    as the crates/cli binary). Raises SystemExit with its exit status: 0 success, 1 a failed
+    command, 2 an argument error, 101 a Rust panic. Runs without the GIL; Ctrl-C ends the
+    process."""
