@@ -3,7 +3,7 @@
 
 use crate::progress::Reporter;
 use anyhow::{Context, Result};
-use std::path::{Path, PathBuf};
+use std::path::PathBuf;
 use tomp_pipeline::eval::{Eval, EvalOptions, evaluate, input_of, read_queries, test_queries};
 use tomp_pipeline::scenario;
 use tomp_planner::{PlanSettings, Planner};
@@ -233,7 +233,7 @@ pub fn print_table(e: &Eval) {
 /// Runs `tomp eval`.
 pub fn run(a: &EvalArgs) -> Result<()> {
     let l = scenario::load(&a.scenario)?;
-    let load = |p: &Path| Planner::load(p).with_context(|| format!("loading {}", p.display()));
+    let load = crate::cmd_model::load_planner;
     let mut planner = load(&a.model)?;
     if let Some(k) = a.components {
         let mut m = planner.model().clone();

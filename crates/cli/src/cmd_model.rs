@@ -1,8 +1,8 @@
 //! `tomp model info`: what a model file was trained for.
 
 use anyhow::{Context, Result};
-use std::path::PathBuf;
-use tomp_planner::{ModelInfo, TrainedModel};
+use std::path::{Path, PathBuf};
+use tomp_planner::{ModelInfo, PlanError, Planner, TrainedModel};
 
 /// The examples at the end of `--help` (parsed by the CLI's tests).
 const MODEL_INFO_EXAMPLES: &str = "Examples:\n  tomp model info out/demo/model.tomp\n  tomp model info out/demo/model.tomp --json\n";
@@ -16,6 +16,16 @@ pub struct ModelInfoArgs {
     /// Print the description as JSON instead of text.
     #[arg(long)]
     pub json: bool,
+}
+
+/// Loads a model file for planning: one message per error, naming the file once (a file error
+/// names it already; any other gets it as context).
+pub(crate) fn load_planner(path: &Path) -> Result<Planner> {
+    match Planner::load(path) {
+        Ok(p) => Ok(p),
+        Err(e @ PlanError::File(_)) => Err(e.into()),
+        Err(e) => Err(anyhow::Error::new(e).context(format!("{}", path.display()))),
+    }
 }
 
 /// Runs `tomp model info`.

@@ -5,8 +5,8 @@ use anyhow::{Context, Result, bail};
 use std::io::Write;
 use std::path::{Path, PathBuf};
 use tomp_planner::{
-    Fallback, FollowJointTrajectoryGoal, MAX_RESAMPLE_RATE_HZ, PlanInput, PlanSettings, Planner,
-    Source, Trajectory, check_rate,
+    Fallback, FollowJointTrajectoryGoal, MAX_RESAMPLE_RATE_HZ, PlanInput, PlanSettings, Source,
+    Trajectory, check_rate,
 };
 
 /// The examples at the end of `--help` (parsed by the CLI's tests).
@@ -190,8 +190,7 @@ fn csv(tr: &Trajectory) -> String {
 /// Runs `tomp plan`.
 pub fn run(a: &PlanArgs) -> Result<()> {
     let kind = check_args(a)?;
-    let mut planner =
-        Planner::load(&a.model).with_context(|| format!("loading {}", a.model.display()))?;
+    let mut planner = crate::cmd_model::load_planner(&a.model)?;
     let dof = planner.model().dof;
     for (name, q) in [("--q-start", &a.q_start), ("--q-goal", &a.q_goal)] {
         if q.len() != dof {

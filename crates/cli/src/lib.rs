@@ -145,10 +145,27 @@ where
     match r {
         Ok(()) => 0,
         Err(e) => {
-            eprintln!("error: {e:#}");
+            eprintln!("error: {}", one_message(&e));
             1
         }
     }
+}
+
+/// The error and its causes in one line, each cause added only when the message so far does not
+/// already say it (library errors often name their cause in their own message too).
+fn one_message(e: &anyhow::Error) -> String {
+    let mut msg = String::new();
+    for cause in e.chain() {
+        let text = cause.to_string();
+        if msg.contains(&text) {
+            continue;
+        }
+        if !msg.is_empty() {
+            msg.push_str(": ");
+        }
+        msg.push_str(&text);
+    }
+    msg
 }
 
 #[cfg(test)]

@@ -295,3 +295,24 @@ fn a_payload_above_the_trained_range_comes_from_the_optimal_planner_without_nan(
     assert!(!ok && stderr.contains("payload"), "{stderr}");
     let _ = std::fs::remove_dir_all(&dir);
 }
+
+#[test]
+fn a_missing_model_file_is_one_message_naming_it_once() {
+    let out = Command::new(env!("CARGO_BIN_EXE_tomp"))
+        .args([
+            "plan",
+            "--model",
+            "/nonexistent/cell.tomp",
+            "--q-start",
+            Q_START,
+            "--q-goal",
+            Q_GOAL,
+        ])
+        .output()
+        .unwrap();
+    assert!(!out.status.success());
+    let err = String::from_utf8_lossy(&out.stderr);
+    assert_eq!(err.matches("/nonexistent/cell.tomp").count(), 1, "{err}");
+    assert_eq!(err.matches("os error 2").count(), 1, "{err}");
+    assert_eq!(err.lines().count(), 1, "{err}");
+}

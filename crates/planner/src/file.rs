@@ -52,13 +52,14 @@ pub struct ModelHeader {
 /// Errors reading or writing a model file. Each names the file.
 #[derive(Debug, thiserror::Error)]
 pub enum FileError {
-    /// The operating system refused.
-    #[error("{path}: {source}")]
+    /// The operating system refused. The OS error is in the message and is not repeated as a
+    /// source, so that a chain of errors prints it once.
+    #[error("{path}: {cause}")]
     Io {
         /// The file.
         path: PathBuf,
         /// The cause.
-        source: std::io::Error,
+        cause: std::io::Error,
     },
     /// The file is not a tomp model at all.
     #[error("{path}: not a tomp model file (bad magic bytes {found:02x?})")]
@@ -160,9 +161,9 @@ pub fn to_bytes<B: Serialize>(
 /// Writes a model file atomically (temporary file, then rename).
 pub fn write<B: Serialize>(path: &Path, header: &ModelHeader, body: &B) -> Result<(), FileError> {
     let bytes = to_bytes(path, header, body)?;
-    let io = |source| FileError::Io {
+    let io = |cause| FileError::Io {
         path: path.to_path_buf(),
-        source,
+        cause,
     };
     let tmp = path.with_extension("tmp-write");
     std::fs::write(&tmp, &bytes).map_err(io)?;
@@ -236,18 +237,18 @@ pub fn from_bytes<B: DeserializeOwned>(
 
 /// Reads and verifies a whole model file.
 pub fn read<B: DeserializeOwned>(path: &Path) -> Result<(ModelHeader, B), FileError> {
-    let bytes = std::fs::read(path).map_err(|source| FileError::Io {
+    let bytes = std::fs::read(path).map_err(|cause| FileError::Io {
         path: path.to_path_buf(),
-        source,
+        cause,
     })?;
     from_bytes(path, &bytes)
 }
 
 /// Reads only the header (no checksum over the body: a quick look, not a validation).
 pub fn read_header(path: &Path) -> Result<ModelHeader, FileError> {
-    let bytes = std::fs::read(path).map_err(|source| FileError::Io {
+    let bytes = std::fs::read(path).map_err(|cause| FileError::Io {
         path: path.to_path_buf(),
-        source,
+        cause,
     })?;
     let parts = split(path, &bytes, false)?;
     decode(path, "header", parts.header)

@@ -43,7 +43,7 @@ fn io_err(kind: std::io::ErrorKind, message: String) -> PyErr {
 pub fn plan_err(e: PlanError) -> PyErr {
     let msg = e.to_string();
     match &e {
-        PlanError::File(FileError::Io { source, .. }) => io_err(source.kind(), msg),
+        PlanError::File(FileError::Io { cause, .. }) => io_err(cause.kind(), msg),
         PlanError::File(_) => PyOSError::new_err(msg),
         PlanError::Dynamics(d) => dyn_err_ref(d, msg),
         PlanError::JointLimit { what, .. } if *what == "trajectory" => PlanningError::new_err(msg),
