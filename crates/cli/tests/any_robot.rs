@@ -3,41 +3,10 @@
 //! asserting what the results must be: every pose in the pools, every query solved, the dataset's and
 //! the model's joint count, a plan that ends at the goal at rest within the torque margin.
 
-use std::path::{Path, PathBuf};
-use std::process::Command;
+mod common;
 
-fn root() -> PathBuf {
-    PathBuf::from(env!("CARGO_MANIFEST_DIR")).join("../..")
-}
-
-fn tomp(args: &[&str]) -> (bool, String, String) {
-    let out = Command::new(env!("CARGO_BIN_EXE_tomp"))
-        .args(args)
-        .output()
-        .expect("tomp runs");
-    (
-        out.status.success(),
-        String::from_utf8_lossy(&out.stdout).into_owned(),
-        String::from_utf8_lossy(&out.stderr).into_owned(),
-    )
-}
-
-fn run(args: &[&str]) -> String {
-    let (ok, out, err) = tomp(args);
-    assert!(ok, "tomp {args:?} failed:\n{err}");
-    out
-}
-
-fn scratch(name: &str) -> PathBuf {
-    let dir = std::env::temp_dir().join(format!("tomp-any-robot-{name}-{}", std::process::id()));
-    let _ = std::fs::remove_dir_all(&dir);
-    std::fs::create_dir_all(&dir).unwrap();
-    dir
-}
-
-fn json(path: &Path) -> serde_json::Value {
-    serde_json::from_str(&std::fs::read_to_string(path).unwrap()).unwrap()
-}
+use common::*;
+use std::path::Path;
 
 fn joints(v: &serde_json::Value) -> Vec<f64> {
     v.as_array()
@@ -47,17 +16,10 @@ fn joints(v: &serde_json::Value) -> Vec<f64> {
         .collect()
 }
 
-fn csv(q: &[f64]) -> String {
-    q.iter()
-        .map(|x| format!("{x:?}"))
-        .collect::<Vec<_>>()
-        .join(",")
-}
-
 /// The whole chain on one scenario; `nv` joints expected.
 /// The whole pipeline on a small scenario; `held` lists the joints the cell never moves.
 fn pipeline(scenario: &str, nv: usize, payload: f64, held: &[usize]) {
-    let dir = scratch(scenario.trim_end_matches(".toml"));
+    let dir = scratch("any-robot", scenario.trim_end_matches(".toml"));
     let sc = root().join("fixtures/scenarios").join(scenario);
     let sc = sc.to_str().unwrap();
     let d = |x: &str| dir.join(x).to_str().unwrap().to_string();

@@ -6,12 +6,10 @@
 //! at most 3 %. Also `tomp init` on the fixtures (the IK kind each geometry has) and on a URDF
 //! without torque limits.
 
-use std::path::{Path, PathBuf};
-use std::process::Command;
+mod common;
 
-fn root() -> PathBuf {
-    PathBuf::from(env!("CARGO_MANIFEST_DIR")).join("../..")
-}
+use common::*;
+use std::path::PathBuf;
 
 /// A reference URDF from ../shared/refs/urdf, or None (with a notice) where the folder is absent.
 fn reference(name: &str) -> Option<PathBuf> {
@@ -23,49 +21,13 @@ fn reference(name: &str) -> Option<PathBuf> {
     Some(p)
 }
 
-fn tomp(args: &[&str]) -> (bool, String, String) {
-    let out = Command::new(env!("CARGO_BIN_EXE_tomp"))
-        .args(args)
-        .output()
-        .expect("tomp runs");
-    (
-        out.status.success(),
-        String::from_utf8_lossy(&out.stdout).into_owned(),
-        String::from_utf8_lossy(&out.stderr).into_owned(),
-    )
-}
-
-fn run(args: &[&str]) -> String {
-    let (ok, out, err) = tomp(args);
-    assert!(ok, "tomp {args:?} failed:\n{out}\n{err}");
-    out
-}
-
-fn scratch(name: &str) -> PathBuf {
-    let dir = std::env::temp_dir().join(format!("tomp-own-robot-{name}-{}", std::process::id()));
-    let _ = std::fs::remove_dir_all(&dir);
-    std::fs::create_dir_all(&dir).unwrap();
-    dir
-}
-
-fn json(path: &Path) -> serde_json::Value {
-    serde_json::from_str(&std::fs::read_to_string(path).unwrap()).unwrap()
-}
-
-fn csv(q: &[f64]) -> String {
-    q.iter()
-        .map(|x| format!("{x:?}"))
-        .collect::<Vec<_>>()
-        .join(",")
-}
-
 #[test]
 fn init_then_demo_on_the_kuka_iiwa() {
     let Some(urdf) = reference("iiwa14_no_collision.urdf") else {
         return;
     };
     let started = std::time::Instant::now();
-    let dir = scratch("iiwa");
+    let dir = scratch("own-robot", "iiwa");
     let cell = dir.join("cell.toml");
     let out = run(&[
         "init",
@@ -194,7 +156,7 @@ fn init_then_demo_on_the_kuka_iiwa() {
 
 #[test]
 fn init_names_the_ik_each_fixture_geometry_has() {
-    let dir = scratch("fixtures");
+    let dir = scratch("own-robot", "fixtures");
     for (file, ik) in [
         ("irb1100_4_058.urdf", "opw"),
         ("ur5e.urdf", "ur"),
@@ -244,7 +206,7 @@ fn init_names_what_the_urdf_lacks() {
     let Some(urdf) = reference("IRB1100_4kg_580_STD.urdf") else {
         return;
     };
-    let dir = scratch("lacks");
+    let dir = scratch("own-robot", "lacks");
     let (ok, _, err) = tomp(&[
         "init",
         "--urdf",
