@@ -3,8 +3,10 @@
 //! The model is the IRB 1100 stand-in of `crates/planner/tests/data`, queried between the centres
 //! of its two joint-space boxes (a learned plan in well under a millisecond).
 
+mod common;
+
+use common::{scratch, tomp};
 use std::path::{Path, PathBuf};
-use std::process::Command;
 
 const Q_START: &str = "-0.6,0.2,0.1,0.0,0.5,0.0";
 const Q_GOAL: &str = "0.6,0.4,-0.1,0.3,0.3,0.5";
@@ -37,22 +39,7 @@ fn plan_carrying(mass: &str, extra: &[&str]) -> (bool, String, String) {
         mass,
     ];
     args.extend_from_slice(extra);
-    let out = Command::new(env!("CARGO_BIN_EXE_tomp"))
-        .args(&args)
-        .output()
-        .expect("tomp runs");
-    (
-        out.status.success(),
-        String::from_utf8_lossy(&out.stdout).into_owned(),
-        String::from_utf8_lossy(&out.stderr).into_owned(),
-    )
-}
-
-fn scratch(name: &str) -> PathBuf {
-    let dir = std::env::temp_dir().join(format!("tomp-plan-output-{name}-{}", std::process::id()));
-    let _ = std::fs::remove_dir_all(&dir);
-    std::fs::create_dir_all(&dir).unwrap();
-    dir
+    tomp(&args)
 }
 
 fn files(dir: &Path) -> Vec<String> {
@@ -132,7 +119,7 @@ fn read_goal(yaml: &str) -> (Vec<String>, Vec<Point>) {
 /// the same text.
 #[test]
 fn the_goal_is_the_resampled_plan() {
-    let dir = scratch("goal");
+    let dir = scratch("plan-output", "goal");
     let (yaml_path, csv_path) = (dir.join("traj.yaml"), dir.join("traj.csv"));
     let (ok, _, err) = plan(&["--rate", "250", "--out", yaml_path.to_str().unwrap()]);
     assert!(ok, "{err}");
@@ -198,7 +185,7 @@ fn the_goal_is_the_resampled_plan() {
 /// file, no temporary file, an existing file untouched.
 #[test]
 fn a_failed_command_leaves_no_file() {
-    let dir = scratch("fail");
+    let dir = scratch("plan-output", "fail");
     let d = |x: &str| dir.join(x).to_str().unwrap().to_string();
     let cases: [(&[&str], &str); 6] = [
         (&["--out", &d("traj.txt")], "extension"),
@@ -220,36 +207,22 @@ fn a_failed_command_leaves_no_file() {
     }
     // Checked before planning, with the model's joint count.
     let m = model();
-    let out = Command::new(env!("CARGO_BIN_EXE_tomp"))
-        .args([
-            "plan",
-            "--model",
-            &m,
-            "--q-start",
-            "0,0",
-            "--q-goal",
-            Q_GOAL,
-        ])
-        .args(["--payload-mass", "nan", "--out", &d("traj.yaml")])
-        .output()
-        .unwrap();
-    assert!(!out.status.success());
-    assert!(String::from_utf8_lossy(&out.stderr).contains("--payload-mass"));
-    let out = Command::new(env!("CARGO_BIN_EXE_tomp"))
-        .args([
-            "plan",
-            "--model",
-            &m,
-            "--q-start",
-            "0,0",
-            "--q-goal",
-            Q_GOAL,
-        ])
-        .args(["--out", &d("traj.yaml")])
-        .output()
-        .unwrap();
-    assert!(!out.status.success());
-    assert!(String::from_utf8_lossy(&out.stderr).contains("--q-start has 2 values"));
+    let y = d("traj.yaml");
+    let bad = [
+        "plan",
+        "--model",
+        &m,
+        "--q-start",
+        "0,0",
+        "--q-goal",
+        Q_GOAL,
+    ];
+    let (ok, _, err) = tomp(&[&bad[..], &["--payload-mass", "nan", "--out", &y]].concat());
+    assert!(!ok);
+    assert!(err.contains("--payload-mass"));
+    let (ok, _, err) = tomp(&[&bad[..], &["--out", &y]].concat());
+    assert!(!ok);
+    assert!(err.contains("--q-start has 2 values"));
     assert!(files(&dir).is_empty());
     // A plan that fails after the work started (payload outside the trained range, no
     // fallback) does not touch an existing file either.
@@ -269,7 +242,7 @@ fn a_failed_command_leaves_no_file() {
 fn a_payload_above_the_trained_range_comes_from_the_optimal_planner_without_nan() {
     // The stand-in was trained on 0..4 kg: 4.5 kg is answered by the optimal fallback, which
     // says why; the summary and the JSON hold only what applies (no prediction, no novelty).
-    let dir = scratch("heavy");
+    let dir = scratch("plan-output", "heavy");
     let json = dir.join("plan.json");
     let (ok, stdout, stderr) = plan_carrying("4.5", &["--out", json.to_str().unwrap()]);
     assert!(ok, "{stderr}");
@@ -298,20 +271,16 @@ fn a_payload_above_the_trained_range_comes_from_the_optimal_planner_without_nan(
 
 #[test]
 fn a_missing_model_file_is_one_message_naming_it_once() {
-    let out = Command::new(env!("CARGO_BIN_EXE_tomp"))
-        .args([
-            "plan",
-            "--model",
-            "/nonexistent/cell.tomp",
-            "--q-start",
-            Q_START,
-            "--q-goal",
-            Q_GOAL,
-        ])
-        .output()
-        .unwrap();
-    assert!(!out.status.success());
-    let err = String::from_utf8_lossy(&out.stderr);
+    let (ok, _, err) = tomp(&[
+        "plan",
+        "--model",
+        "/nonexistent/cell.tomp",
+        "--q-start",
+        Q_START,
+        "--q-goal",
+        Q_GOAL,
+    ]);
+    assert!(!ok);
     assert_eq!(err.matches("/nonexistent/cell.tomp").count(), 1, "{err}");
     assert_eq!(err.matches("os error 2").count(), 1, "{err}");
     assert_eq!(err.lines().count(), 1, "{err}");

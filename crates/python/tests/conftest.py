@@ -97,3 +97,11 @@ def split(x: np.ndarray, dof: int = 6):
 def csv_list(v) -> str:
     """A vector as the CLI's comma-separated list, exactly (repr round-trips an f64)."""
     return ",".join(repr(float(x)) for x in v)
+
+
+def tomp_plan(cli, model_path, x, out, *extra) -> None:
+    """`tomp plan` of query row x into the file `out`, with `extra` arguments."""
+    qs, qg, m = split(x)
+    args = [str(cli), "plan", "--model", str(model_path), "--q-start", csv_list(qs)]
+    args += ["--q-goal", csv_list(qg), "--payload-mass", repr(m), "--out", str(out), *extra]
+    subprocess.run(args, check=True, stdout=subprocess.DEVNULL)

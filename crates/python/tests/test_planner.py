@@ -9,31 +9,13 @@ import threading
 import numpy as np
 import pytest
 import tomp
-from conftest import csv_list, split
+from conftest import split, tomp_plan
 
 
 def cli_plan(cli, model_path, x, tmp_path):
     """The CLI's plan of query row x, as its JSON output (the Rust PlanOutput)."""
-    qs, qg, m = split(x)
     out = tmp_path / "plan.json"
-    subprocess.run(
-        [
-            str(cli),
-            "plan",
-            "--model",
-            str(model_path),
-            "--q-start",
-            csv_list(qs),
-            "--q-goal",
-            csv_list(qg),
-            "--payload-mass",
-            repr(m),
-            "--out",
-            str(out),
-        ],
-        check=True,
-        stdout=subprocess.DEVNULL,
-    )
+    tomp_plan(cli, model_path, x, out)
     return json.loads(out.read_text())
 
 

@@ -5,12 +5,11 @@ samples and `Trajectory.to_follow_joint_trajectory()`."""
 
 from __future__ import annotations
 
-import subprocess
 
 import numpy as np
 import pytest
 import yaml
-from conftest import csv_list, split
+from conftest import split, tomp_plan
 from rosbags.typesys import Stores, get_typestore
 
 RATE = 250.0
@@ -24,29 +23,8 @@ Time = STORE.types["builtin_interfaces/msg/Time"]
 
 def cli_goal(cli, model_path, x, tmp_path, *extra) -> tuple[str, dict]:
     """The text and the PyYAML reading of `tomp plan --rate 250 --out traj.yaml` for query x."""
-    qs, qg, m = split(x)
     out = tmp_path / "traj.yaml"
-    subprocess.run(
-        [
-            str(cli),
-            "plan",
-            "--model",
-            str(model_path),
-            "--q-start",
-            csv_list(qs),
-            "--q-goal",
-            csv_list(qg),
-            "--payload-mass",
-            repr(m),
-            "--rate",
-            repr(RATE),
-            "--out",
-            str(out),
-            *extra,
-        ],
-        check=True,
-        stdout=subprocess.DEVNULL,
-    )
+    tomp_plan(cli, model_path, x, out, "--rate", repr(RATE), *extra)
     text = out.read_text()
     return text, yaml.safe_load(text)
 
