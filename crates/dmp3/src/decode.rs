@@ -3,7 +3,9 @@
 
 use serde::{Deserialize, Serialize};
 
-use crate::model::{Gains, Transition, hermite, locate};
+use crate::hermite::{interp_all, locate};
+use crate::linalg::dot;
+use crate::model::{Gains, Transition};
 use crate::types::check_len;
 use crate::warp::TimeWarp;
 use crate::{Dmp, Error, Primitive, Trajectory};
@@ -617,155 +619,6 @@ impl<'a> Decoder<'a> {
     }
 }
 
-/// The four septic Hermite derivatives of every joint: `out[d][j] = sum_r hw[d][r] x_r` with
-/// `x_r = node_r[j] sc[r % 4]`, summed in the order of `r`; `left` and `right` hold the two nodes'
-/// four derivatives, derivative-major over the joints.
-#[inline(always)]
-fn interp_all(theta: f64, sc: &[f64; 4], left: &[f64], right: &[f64], out: [&mut [f64]; 4]) {
-    #[cfg(target_arch = "x86_64")]
-    if std::arch::is_x86_feature_detected!("avx2") {
-        // SAFETY: the CPU has the feature the function is compiled for (checked above).
-        unsafe { interp_all_avx2(theta, sc, left, right, out) };
-        return;
-    }
-    interp_all_body(&hermite(theta), sc, left, right, out);
-}
-
-/// [`interp_all`] with the four derivatives of one joint in one register: per joint one vector
-/// product per node value instead of four scalar ones (the same operations lane by lane).
-#[cfg(target_arch = "x86_64")]
-#[target_feature(enable = "avx2")]
-unsafe fn interp_all_avx2(
-    theta: f64,
-    sc: &[f64; 4],
-    left: &[f64],
-    right: &[f64],
-    out: [&mut [f64]; 4],
-) {
-    use crate::model::{HERMITE_D, HERMITE_T, hermite_powers};
-    use std::arch::x86_64::*;
-    let nj = out[0].len();
-    // The columns of `hermite(theta)`, the four derivatives in one register, each lane by the
-    // same operations as `hermite` (the sum over the four monomials in order).
-    let p = hermite_powers(theta);
-    let pc: [__m256d; 8] =
-        std::array::from_fn(|k| _mm256_setr_pd(p[0][k], p[1][k], p[2][k], p[3][k]));
-    let h: [__m256d; 8] = std::array::from_fn(|m| {
-        let mut acc = if m < 4 {
-            _mm256_mul_pd(pc[m], _mm256_set1_pd(HERMITE_D[m]))
-        } else {
-            _mm256_setzero_pd()
-        };
-        for r in 0..4 {
-            acc = _mm256_add_pd(
-                acc,
-                _mm256_mul_pd(pc[4 + r], _mm256_set1_pd(HERMITE_T[r][m])),
-            );
-        }
-        acc
-    });
-    let [q, qd, qdd, jerk] = out;
-    let mut o = [0.0f64; 4];
-    for j in 0..nj {
-        let x = |src: &[f64], k: usize| _mm256_set1_pd(src[k * nj + j] * sc[k]);
-        let mut acc = _mm256_mul_pd(h[0], x(left, 0));
-        for k in 1..4 {
-            acc = _mm256_add_pd(acc, _mm256_mul_pd(h[k], x(left, k)));
-        }
-        for k in 0..4 {
-            acc = _mm256_add_pd(acc, _mm256_mul_pd(h[4 + k], x(right, k)));
-        }
-        // SAFETY: `o` holds four values.
-        unsafe { _mm256_storeu_pd(o.as_mut_ptr(), acc) };
-        q[j] = o[0];
-        qd[j] = o[1];
-        qdd[j] = o[2];
-        jerk[j] = o[3];
-    }
-}
-
-/// The portable [`interp_all`]: joint rows, one derivative at a time.
-fn interp_all_body(
-    hw: &[[f64; 8]; 4],
-    sc: &[f64; 4],
-    left: &[f64],
-    right: &[f64],
-    out: [&mut [f64]; 4],
-) {
-    for (row, o) in hw.iter().zip(out) {
-        let nj = o.len();
-        for (j, o) in o.iter_mut().enumerate() {
-            // The first term starts the sum (0 + x would differ from x for x = -0).
-            let mut acc = row[0] * (left[j] * sc[0]);
-            for k in 1..4 {
-                acc += row[k] * (left[k * nj + j] * sc[k]);
-            }
-            for k in 0..4 {
-                acc += row[4 + k] * (right[k * nj + j] * sc[k]);
-            }
-            *o = acc;
-        }
-    }
-}
-
-/// Dot product with four accumulators (lets the compiler vectorise the strict-order sum): the
-/// four accumulators in one AVX2 register when the CPU has it (the same sums, bit for bit).
-#[inline(always)]
-pub(crate) fn dot(a: &[f64], b: &[f64]) -> f64 {
-    #[cfg(target_arch = "x86_64")]
-    if std::arch::is_x86_feature_detected!("avx2") {
-        // SAFETY: the CPU has the feature the function is compiled for (checked above).
-        return unsafe { dot_avx2(a, b) };
-    }
-    dot_body(a, b)
-}
-
-#[cfg(target_arch = "x86_64")]
-#[target_feature(enable = "avx2")]
-unsafe fn dot_avx2(a: &[f64], b: &[f64]) -> f64 {
-    use std::arch::x86_64::*;
-    let n = a.len().min(b.len());
-    let chunks = n / 4;
-    // SAFETY: every load reads four values below `4 chunks <= n`.
-    let acc = unsafe {
-        let mut acc = _mm256_setzero_pd();
-        for q in 0..chunks {
-            let x = _mm256_loadu_pd(a.as_ptr().add(4 * q));
-            let y = _mm256_loadu_pd(b.as_ptr().add(4 * q));
-            acc = _mm256_add_pd(acc, _mm256_mul_pd(x, y));
-        }
-        let mut lanes = [0.0f64; 4];
-        _mm256_storeu_pd(lanes.as_mut_ptr(), acc);
-        lanes
-    };
-    let mut s = (acc[0] + acc[1]) + (acc[2] + acc[3]);
-    for i in 4 * chunks..n {
-        s += a[i] * b[i];
-    }
-    s
-}
-
-#[inline(always)]
-fn dot_body(a: &[f64], b: &[f64]) -> f64 {
-    let n = a.len().min(b.len());
-    let (a, b) = (&a[..n], &b[..n]);
-    let mut acc = [0.0f64; 4];
-    let ca = a.chunks_exact(4);
-    let cb = b.chunks_exact(4);
-    let (ra, rb) = (ca.remainder(), cb.remainder());
-    for (x, y) in ca.zip(cb) {
-        acc[0] += x[0] * y[0];
-        acc[1] += x[1] * y[1];
-        acc[2] += x[2] * y[2];
-        acc[3] += x[3] * y[3];
-    }
-    let mut s = (acc[0] + acc[1]) + (acc[2] + acc[3]);
-    for (x, y) in ra.iter().zip(rb) {
-        s += x * y;
-    }
-    s
-}
-
 impl Dmp {
     /// Decodes a primitive into a new trajectory (allocating convenience over
     /// [`Dmp::decode_into`]).
@@ -916,57 +769,5 @@ impl Dmp {
             ..*opts
         };
         self.sample_all(prim, &stretched, Some(warp), out, scratch)
-    }
-}
-
-#[cfg(test)]
-mod tests {
-    use super::*;
-
-    /// The AVX2 and the portable dot product give the same bits, for every length.
-    #[test]
-    fn the_portable_and_the_avx2_dot_agree_bit_for_bit() {
-        let a: Vec<f64> = (0..61)
-            .map(|i| ((i * 7919 % 1013) as f64 - 506.0) * 1.3e-2)
-            .collect();
-        let b: Vec<f64> = (0..61)
-            .map(|i| ((i * 104_729 % 997) as f64 - 498.0) * 2.9e1)
-            .collect();
-        for n in 0..a.len() {
-            let (x, y) = (&a[..n], &b[..a.len() - n]);
-            assert_eq!(dot(x, y).to_bits(), dot_body(x, y).to_bits(), "length {n}");
-        }
-        assert!(dot(&a, &b).abs() > 1.0);
-    }
-
-    /// The AVX2 and the portable Hermite evaluation give the same bits (on a CPU with AVX2).
-    #[test]
-    fn the_portable_and_the_avx2_hermite_agree_bit_for_bit() {
-        for nj in [1, 2, 6, 7] {
-            let val = |i: usize| ((i * 7919 % 1013) as f64 - 506.0) * 1.7e-3;
-            let left: Vec<f64> = (0..4 * nj).map(val).collect();
-            let right: Vec<f64> = (0..4 * nj).map(|i| val(i + 31)).collect();
-            let sc = [1.0, 0.25, 0.0625, 0.015625 * 1.1];
-            for theta in [0.0, 0.13, 0.5, 0.97, 1.0] {
-                let hw = hermite(theta);
-                let mut a = vec![vec![0.0; nj]; 4];
-                let mut b = vec![vec![0.0; nj]; 4];
-                let [a0, a1, a2, a3] = &mut a[..] else {
-                    unreachable!()
-                };
-                interp_all_body(&hw, &sc, &left, &right, [a0, a1, a2, a3]);
-                let [b0, b1, b2, b3] = &mut b[..] else {
-                    unreachable!()
-                };
-                interp_all(theta, &sc, &left, &right, [b0, b1, b2, b3]);
-                let bits = |v: &[Vec<f64>]| {
-                    v.iter()
-                        .flat_map(|r| r.iter().map(|x| x.to_bits()))
-                        .collect::<Vec<_>>()
-                };
-                assert!(a.iter().flatten().any(|x| x.abs() > 1e-6));
-                assert_eq!(bits(&a), bits(&b), "{nj} joints, theta {theta}");
-            }
-        }
     }
 }

@@ -3,7 +3,7 @@
 use nalgebra::DMatrix;
 use serde::{Deserialize, Serialize};
 
-use crate::decode::dot;
+use crate::linalg::dot;
 use crate::model::{Gains, Response, solve_spd, symmetrize_and_ridge};
 use crate::types::differentiate;
 use crate::{Demo, Dmp, Error, FitMethod, FitSettings, Primitive, RowScale, Weights};

@@ -165,7 +165,7 @@ unsafe fn integrate_grid_avx2(
 
 /// `kappa * dot(row, w)` for four joints: `w` points at the transposed weights of the row's first
 /// basis function and the block's first joint (rows `jp` apart), with the accumulation order of
-/// `crate::decode::dot` in every lane.
+/// `crate::linalg::dot` in every lane.
 ///
 /// # Safety
 /// `w` must be valid for reads of 4 values at `w + i jp` for every `i < row.len()`, and the CPU
@@ -238,7 +238,7 @@ fn prepare(
 }
 
 /// `force[j] = kappa[j] * dot(row, w_j[lo..lo + row.len()])` for every padded joint, with the
-/// accumulation order of `crate::decode::dot`.
+/// accumulation order of `crate::linalg::dot`.
 #[inline(always)]
 fn forcing(row: &[f64], lo: usize, wt: &[f64], kappa: &[f64], acc: &mut [f64], force: &mut [f64]) {
     let jp = force.len();

@@ -353,7 +353,9 @@ mod decode;
 mod encode;
 mod error;
 mod grid;
+mod hermite;
 mod limits;
+mod linalg;
 mod model;
 pub mod profiles;
 #[cfg(doctest)]

@@ -22,7 +22,7 @@
 //! or acceleration (rows \(\kappa_j r''_a(s_k) / T^2\)) of one joint at single instants, e.g. the
 //! acceleration a torque limit allows there.
 
-use crate::decode::dot;
+use crate::linalg::dot;
 use crate::{Dmp, Error, Primitive};
 
 /// What [`Dmp::keep_within_limits`] did.

@@ -4,6 +4,7 @@ use std::borrow::Cow;
 
 use nalgebra::DMatrix;
 
+use crate::hermite::{hermite, locate};
 use crate::{Centres, Error, Phase, Settings, TimeScale};
 
 /// Gains of the third-order system in normalised time, from the pole magnitude `p`:
@@ -125,92 +126,6 @@ impl Basis {
             *o *= g;
         }
     }
-}
-
-/// Hermite interpolation on one RK4 interval: `H[d][m]` maps the 8 scaled node values
-/// `[L0, h L1, h^2 L2, h^3 L3, R0, h R1, h^2 R2, h^3 R3]` (value and first three derivatives at
-/// the left and right node) to `h^d` times the d-th derivative at `theta` (septic Hermite).
-#[inline]
-pub(crate) fn hermite(theta: f64) -> [[f64; 8]; 4] {
-    let p = hermite_powers(theta);
-    let mut h = [[0.0; 8]; 4];
-    for d in 0..4 {
-        for m in 0..8 {
-            let mut acc = if m < 4 { p[d][m] * HERMITE_D[m] } else { 0.0 };
-            for r in 0..4 {
-                acc += p[d][4 + r] * HERMITE_T[r][m];
-            }
-            h[d][m] = acc;
-        }
-    }
-    h
-}
-
-/// Coefficients of theta^4..theta^7 of [`hermite`] in terms of the 8 scaled node values (exact
-/// rationals).
-pub(crate) const HERMITE_T: [[f64; 8]; 4] = [
-    [-35.0, -20.0, -5.0, -2.0 / 3.0, 35.0, -15.0, 2.5, -1.0 / 6.0],
-    [84.0, 45.0, 10.0, 1.0, -84.0, 39.0, -7.0, 0.5],
-    [-70.0, -36.0, -7.5, -2.0 / 3.0, 70.0, -34.0, 6.5, -0.5],
-    [20.0, 10.0, 2.0, 1.0 / 6.0, -20.0, 10.0, -2.0, 1.0 / 6.0],
-];
-
-/// Taylor factors of the node values in [`hermite`] (theta^0..theta^3).
-pub(crate) const HERMITE_D: [f64; 4] = [1.0, 1.0, 0.5, 1.0 / 6.0];
-
-/// The d-th derivatives of theta^k, k = 0..7, d = 0..3 (the monomials [`hermite`] combines).
-#[inline(always)]
-pub(crate) fn hermite_powers(theta: f64) -> [[f64; 8]; 4] {
-    let t = theta;
-    let t2 = t * t;
-    let t3 = t2 * t;
-    let t4 = t3 * t;
-    let t5 = t4 * t;
-    let t6 = t5 * t;
-    let t7 = t6 * t;
-    [
-        [1.0, t, t2, t3, t4, t5, t6, t7],
-        [
-            0.0,
-            1.0,
-            2.0 * t,
-            3.0 * t2,
-            4.0 * t3,
-            5.0 * t4,
-            6.0 * t5,
-            7.0 * t6,
-        ],
-        [
-            0.0,
-            0.0,
-            2.0,
-            6.0 * t,
-            12.0 * t2,
-            20.0 * t3,
-            30.0 * t4,
-            42.0 * t5,
-        ],
-        [
-            0.0,
-            0.0,
-            0.0,
-            6.0,
-            24.0 * t,
-            60.0 * t2,
-            120.0 * t3,
-            210.0 * t4,
-        ],
-    ]
-}
-
-/// Interval index and local coordinate for normalised time `s >= 0` on a grid of `n` steps per
-/// unit: a point on a node belongs to the interval on its left (so s = 1 is the end of the
-/// forced motion).
-#[inline]
-pub(crate) fn locate(s: f64, n: usize) -> (usize, f64) {
-    let u = s * n as f64;
-    let idx = (u.ceil() as usize).max(1) - 1;
-    (idx, u - idx as f64)
 }
 
 /// Decoded responses on the RK4 grid for one pole magnitude: the response to each basis function
@@ -636,36 +551,6 @@ mod tests {
     use super::*;
 
     #[test]
-    fn hermite_reproduces_septic_polynomials() {
-        // p(theta) = sum c_k theta^k; the scaled node data are the theta-derivatives at 0 and 1.
-        let c = [0.3, -1.2, 0.7, 2.0, -0.4, 1.1, -0.9, 0.25];
-        let der = |t: f64, d: usize| -> f64 {
-            let mut acc = 0.0;
-            for (k, ck) in c.iter().enumerate().skip(d) {
-                let f: f64 = (0..d).map(|i| (k - i) as f64).product();
-                acc += ck * f * t.powi((k - d) as i32);
-            }
-            acc
-        };
-        let mut data = [0.0; 8];
-        for k in 0..4 {
-            data[k] = der(0.0, k);
-            data[4 + k] = der(1.0, k);
-        }
-        for &t in &[0.0, 0.17, 0.5, 0.83, 1.0] {
-            let hw = hermite(t);
-            for d in 0..4 {
-                let v: f64 = (0..8).map(|m| hw[d][m] * data[m]).sum();
-                let exact = der(t, d);
-                assert!(
-                    (v - exact).abs() <= 1e-12 * exact.abs().max(1.0),
-                    "{t} {d} {v} {exact}"
-                );
-            }
-        }
-    }
-
-    #[test]
     fn basis_is_a_partition_of_unity_without_gate() {
         for phase in [Phase::Linear, Phase::Exponential { decay: 3.0 }] {
             let s = Settings {
@@ -738,16 +623,5 @@ mod tests {
                 "{a:?} {b:?}"
             );
         }
-    }
-
-    #[test]
-    fn locate_assigns_nodes_to_the_left_interval() {
-        assert_eq!(locate(0.0, 10), (0, 0.0));
-        let (i, t) = locate(1.0, 10);
-        assert_eq!(i, 9);
-        assert!((t - 1.0).abs() < 1e-15);
-        let (i, t) = locate(0.55, 10);
-        assert_eq!(i, 5);
-        assert!((t - 0.5).abs() < 1e-12);
     }
 }
