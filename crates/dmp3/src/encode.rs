@@ -4,7 +4,8 @@ use nalgebra::DMatrix;
 use serde::{Deserialize, Serialize};
 
 use crate::linalg::dot;
-use crate::model::{Gains, Response, solve_spd, symmetrize_and_ridge};
+use crate::model::{Gains, solve_spd, symmetrize_and_ridge};
+use crate::response::Response;
 use crate::types::differentiate;
 use crate::{Demo, Dmp, Error, FitMethod, FitSettings, Primitive, RowScale, Weights};
 

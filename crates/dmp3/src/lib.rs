@@ -354,6 +354,7 @@ mod encode;
 mod error;
 mod grid;
 mod hermite;
+mod keep_within;
 mod limits;
 mod linalg;
 mod model;
@@ -361,6 +362,8 @@ pub mod profiles;
 #[cfg(doctest)]
 #[doc = include_str!("../README.md")]
 mod readme {}
+mod response;
+mod screen;
 mod settings;
 mod types;
 pub mod warp;

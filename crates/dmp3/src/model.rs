@@ -4,7 +4,7 @@ use std::borrow::Cow;
 
 use nalgebra::DMatrix;
 
-use crate::hermite::{hermite, locate};
+use crate::response::{GridKernel, Response, acceleration_metric};
 use crate::{Centres, Error, Phase, Settings, TimeScale};
 
 /// Gains of the third-order system in normalised time, from the pole magnitude `p`:
@@ -128,71 +128,6 @@ impl Basis {
     }
 }
 
-/// Decoded responses on the RK4 grid for one pole magnitude: the response to each basis function
-/// with unit weight (from rest at the goal) and the free response from unit offset, all affine
-/// pieces of the decoder.
-#[derive(Debug, Clone)]
-pub(crate) struct Response {
-    pub m: usize,
-    pub n: usize,
-    /// `data[(node * 4 + d) * (m + 1) + col]`: d-th s-derivative at node, column `m` = free response.
-    pub data: Vec<f64>,
-    /// Minimal-change terminal correction, M x 3 row-major: `dw = -corr * end_error`.
-    pub corr: Vec<f64>,
-    /// Cholesky factor of the acceleration metric of the limit correction (built on first use,
-    /// see `limits.rs`).
-    pub acc_metric: std::sync::OnceLock<Vec<f64>>,
-    /// Grid responses of the acceleration-metric correction rows (see `limits::GridKernel`),
-    /// built on first use.
-    pub grid_kernel: std::sync::OnceLock<crate::limits::GridKernel>,
-}
-
-impl Response {
-    /// Derivative `d` of all columns at node `node` (the M basis columns, then the free one).
-    #[inline]
-    pub fn row(&self, node: usize, d: usize) -> &[f64] {
-        let c = self.m + 1;
-        let start = (node * 4 + d) * c;
-        &self.data[start..start + c]
-    }
-
-    /// Value of column `col`, derivative `d` at node `node`.
-    #[inline]
-    pub fn at(&self, node: usize, d: usize, col: usize) -> f64 {
-        self.data[(node * 4 + d) * (self.m + 1) + col]
-    }
-
-    /// Derivative `d` of all columns at the last grid node (\(s = 1\)), length M + 1.
-    #[inline]
-    pub fn end_row(&self, d: usize) -> &[f64] {
-        let c = self.m + 1;
-        let start = (self.n * 4 + d) * c;
-        &self.data[start..start + c]
-    }
-
-    /// Interpolation rows at normalised time `s` in [0, 1]: `out[d * (m+1) + col]` is the d-th
-    /// s-derivative (d = 0..3) of column `col`.
-    pub fn rows_at(&self, s: f64, out: &mut [f64]) {
-        let (idx, theta) = locate(s, self.n);
-        let idx = idx.min(self.n - 1);
-        let hs = 1.0 / self.n as f64;
-        let hw = hermite(theta);
-        let scale = [1.0, hs, hs * hs, hs * hs * hs];
-        let c = self.m + 1;
-        for d in 0..4 {
-            let inv = 1.0 / scale[d];
-            for col in 0..c {
-                let mut acc = 0.0;
-                for k in 0..4 {
-                    acc += hw[d][k] * scale[k] * self.at(idx, k, col);
-                    acc += hw[d][4 + k] * scale[k] * self.at(idx + 1, k, col);
-                }
-                out[d * c + col] = acc * inv;
-            }
-        }
-    }
-}
-
 /// The DMP³ codec model: settings, basis, the forcing table of the RK4 grid and (for
 /// [`TimeScale::Duration`]) the basis responses. Built once, shared by encoding and decoding.
 #[derive(Debug, Clone)]
@@ -253,7 +188,7 @@ impl Dmp {
         if settings.time_scale == TimeScale::Duration {
             let r = dmp.compute_response(settings.p)?;
             // The limit correction's metric, built here so that no correction allocates it.
-            let g = crate::limits::acceleration_metric(&r.data, r.m, r.n)?;
+            let g = acceleration_metric(&r.data, r.m, r.n)?;
             let _ = r.acc_metric.set(g);
             dmp.fixed = Some(r);
         }
@@ -268,8 +203,7 @@ impl Dmp {
         if let Some(r) = &self.fixed
             && let Some(g) = r.acc_metric.get()
         {
-            r.grid_kernel
-                .get_or_init(|| crate::limits::GridKernel::build(r, g));
+            r.grid_kernel.get_or_init(|| GridKernel::build(r, g));
         }
     }
 
