@@ -139,6 +139,8 @@ impl Dmp {
         Ok(prim)
     }
 
+    /// The decoder fit (crate docs, "Encoding"): the least-squares problem at the sample
+    /// times, then one solve shared by all joints, or Lawson's iteration per joint.
     #[allow(clippy::too_many_arguments)]
     fn fit_decoder(
         &self,
@@ -153,172 +155,12 @@ impl Dmp {
         kappa: &[f64],
         weights: &mut Weights,
     ) -> Result<(), Error> {
-        let nj = demo.n_joints;
-        let m = resp.m;
-        let c = m + 1;
-        let k = s.len();
-        let tf = demo.duration();
-        let mut w2 = [
-            fit.weight_position.powi(2),
-            fit.weight_velocity.powi(2),
-            fit.weight_acceleration.powi(2),
-        ];
-        if fit.row_scale == RowScale::Peak {
-            // Peaks over joints and samples of |e|, |T qd|, |T^2 qdd| (1 for a motion at rest).
-            let mut peak = [0.0f64; 3];
-            for i in 0..k {
-                for j in 0..nj {
-                    let ix = i * nj + j;
-                    peak[0] = peak[0].max((demo.q[ix] - goal[j]).abs());
-                    peak[1] = peak[1].max((tf * qd[ix]).abs());
-                    peak[2] = peak[2].max((tf * tf * qdd[ix]).abs());
-                }
-            }
-            for d in 0..3 {
-                if peak[d] > 1e-12 {
-                    w2[d] /= peak[d] * peak[d];
-                }
-            }
-        }
-        // Decoder rows at the sample times: rows[(i * 3 + d) * c + col].
-        let mut rows = vec![0.0; k * 3 * c];
-        let mut tmp = vec![0.0; 4 * c];
-        for (i, &si) in s.iter().enumerate() {
-            resp.rows_at(si, &mut tmp);
-            rows[i * 3 * c..(i + 1) * 3 * c].copy_from_slice(&tmp[..3 * c]);
-        }
-        // Right-hand sides b[(j * k + i) * 3 + d]: demo minus free response, over kappa.
-        let mut b = vec![0.0; nj * k * 3];
-        for i in 0..k {
-            for j in 0..nj {
-                let ix = i * nj + j;
-                let targets = [demo.q[ix] - goal[j], tf * qd[ix], tf * tf * qdd[ix]];
-                for d in 0..3 {
-                    let free = rows[(i * 3 + d) * c + m];
-                    b[(j * k + i) * 3 + d] = (targets[d] - (y_init[j] - goal[j]) * free) / kappa[j];
-                }
-            }
-        }
-        // End-state rows (3 x M) and their targets per joint.
-        let mut ct = DMatrix::<f64>::zeros(m, 3);
-        for d in 0..3 {
-            for a in 0..m {
-                ct[(a, d)] = resp.at(resp.n, d, a);
-            }
-        }
-        let end_target =
-            |j: usize, d: usize| -(y_init[j] - goal[j]) * resp.at(resp.n, d, m) / kappa[j];
-
-        // Normal matrix with acceleration-row weights `omega` (None: all 1).
-        let gram = |omega: Option<&[f64]>| -> DMatrix<f64> {
-            let mut gm = DMatrix::<f64>::zeros(m, m);
-            for i in 0..k {
-                for d in 0..3 {
-                    let wt = w2[d]
-                        * if d == 2 {
-                            omega.map_or(1.0, |o| o[i])
-                        } else {
-                            1.0
-                        };
-                    if wt == 0.0 {
-                        continue;
-                    }
-                    let r = &rows[(i * 3 + d) * c..(i * 3 + d) * c + m];
-                    for a in 0..m {
-                        let ra = r[a] * wt;
-                        if ra == 0.0 {
-                            continue;
-                        }
-                        for bb in a..m {
-                            gm[(a, bb)] += ra * r[bb];
-                        }
-                    }
-                }
-            }
-            symmetrize_and_ridge(&mut gm, fit.ridge);
-            gm
-        };
-        let rhs_of = |j: usize, omega: Option<&[f64]>| -> DMatrix<f64> {
-            let mut rhs = DMatrix::<f64>::zeros(m, 1);
-            for i in 0..k {
-                for d in 0..3 {
-                    let wt = w2[d]
-                        * if d == 2 {
-                            omega.map_or(1.0, |o| o[i])
-                        } else {
-                            1.0
-                        };
-                    let bv = b[(j * k + i) * 3 + d] * wt;
-                    if bv == 0.0 {
-                        continue;
-                    }
-                    let r = &rows[(i * 3 + d) * c..(i * 3 + d) * c + m];
-                    for a in 0..m {
-                        rhs[(a, 0)] += r[a] * bv;
-                    }
-                }
-            }
-            rhs
-        };
-        // Least squares with the end state as equality constraint:
-        // w = w_u - G^-1 C^T (C G^-1 C^T)^-1 (C w_u - d). `factor` once per normal matrix.
-        let factor = |gm: DMatrix<f64>| -> Result<Factor, Error> {
-            let chol = gm.cholesky().ok_or(Error::Singular {
-                what: "decoder fit",
-            })?;
-            let gi_ct = chol.solve(&ct);
-            let s_inv = (ct.transpose() * &gi_ct)
-                .try_inverse()
-                .ok_or(Error::Singular {
-                    what: "end-state constraint",
-                })?;
-            Ok(Factor { chol, gi_ct, s_inv })
-        };
-        let solve = |f: &Factor, rhs: DMatrix<f64>, j: usize| -> Vec<f64> {
-            let mut w = f.chol.solve(&rhs);
-            if fit.exact_end_state {
-                let mut res = DMatrix::<f64>::zeros(3, 1);
-                for d in 0..3 {
-                    let cw: f64 = (0..m).map(|a| ct[(a, d)] * w[(a, 0)]).sum();
-                    res[(d, 0)] = cw - end_target(j, d);
-                }
-                w -= &f.gi_ct * (&f.s_inv * res);
-            }
-            w.column(0).iter().copied().collect()
-        };
-
+        let ls = DecoderFit::new(resp, fit, demo, qd, qdd, s, y_init, goal, kappa);
         if fit.minimax_iterations == 0 {
-            // One normal matrix and one factorisation shared by all joints.
-            let f = factor(gram(None))?;
-            for j in 0..nj {
-                let w = solve(&f, rhs_of(j, None), j);
-                weights.joint_mut(j).copy_from_slice(&w);
-            }
-            return Ok(());
+            ls.fit_shared(weights)
+        } else {
+            ls.fit_minimax(weights)
         }
-        // Lawson's iteration towards the smallest maximum acceleration error, per joint.
-        let mut omega = vec![1.0; k];
-        for j in 0..nj {
-            omega.fill(1.0);
-            let mut w = solve(&factor(gram(Some(&omega)))?, rhs_of(j, Some(&omega)), j);
-            for _ in 0..fit.minimax_iterations {
-                let mut sum = 0.0;
-                for i in 0..k {
-                    let r = &rows[(i * 3 + 2) * c..(i * 3 + 2) * c + m];
-                    let pred: f64 = r.iter().zip(&w).map(|(x, y)| x * y).sum();
-                    let res = (pred - b[(j * k + i) * 3 + 2]).abs();
-                    omega[i] *= res + 1e-12;
-                    sum += omega[i];
-                }
-                let scale = k as f64 / sum;
-                for o in &mut omega {
-                    *o = (*o * scale).max(1e-6);
-                }
-                w = solve(&factor(gram(Some(&omega)))?, rhs_of(j, Some(&omega)), j);
-            }
-            weights.joint_mut(j).copy_from_slice(&w);
-        }
-        Ok(())
     }
 
     fn fit_pointwise(
@@ -478,6 +320,255 @@ impl Dmp {
                 got_joints: prim.weights.n_joints,
                 got_basis: prim.weights.n_basis,
             });
+        }
+        Ok(())
+    }
+}
+
+/// Squared row weights of positions, velocities and accelerations, with [`RowScale::Peak`]
+/// divided by the squared peaks over joints and samples of |e|, |T qd|, |T^2 qdd| (1 for a
+/// motion at rest).
+fn row_weights(fit: &FitSettings, demo: &Demo, qd: &[f64], qdd: &[f64], goal: &[f64]) -> [f64; 3] {
+    let nj = demo.n_joints;
+    let k = demo.times.len();
+    let tf = demo.duration();
+    let mut w2 = [
+        fit.weight_position.powi(2),
+        fit.weight_velocity.powi(2),
+        fit.weight_acceleration.powi(2),
+    ];
+    if fit.row_scale == RowScale::Peak {
+        let mut peak = [0.0f64; 3];
+        for i in 0..k {
+            for j in 0..nj {
+                let ix = i * nj + j;
+                peak[0] = peak[0].max((demo.q[ix] - goal[j]).abs());
+                peak[1] = peak[1].max((tf * qd[ix]).abs());
+                peak[2] = peak[2].max((tf * tf * qdd[ix]).abs());
+            }
+        }
+        for d in 0..3 {
+            if peak[d] > 1e-12 {
+                w2[d] /= peak[d] * peak[d];
+            }
+        }
+    }
+    w2
+}
+
+/// The least-squares problem of the decoder fit: the decoder rows at the sample times, the
+/// right-hand sides of every joint and the end-state constraint.
+struct DecoderFit<'a> {
+    fit: &'a FitSettings,
+    nj: usize,
+    /// Basis functions, columns per row (M + 1: the free response last) and samples.
+    m: usize,
+    c: usize,
+    k: usize,
+    /// Squared row weights ([`row_weights`]).
+    w2: [f64; 3],
+    /// Decoder rows at the sample times: `rows[(i * 3 + d) * c + col]`.
+    rows: Vec<f64>,
+    /// Right-hand sides `b[(j * k + i) * 3 + d]`: demo minus free response, over kappa.
+    b: Vec<f64>,
+    /// End-state rows (3 x M), transposed.
+    ct: DMatrix<f64>,
+    /// End-state target `end[j * 3 + d]` of each joint.
+    end: Vec<f64>,
+}
+
+impl<'a> DecoderFit<'a> {
+    #[allow(clippy::too_many_arguments)]
+    fn new(
+        resp: &Response,
+        fit: &'a FitSettings,
+        demo: &Demo,
+        qd: &[f64],
+        qdd: &[f64],
+        s: &[f64],
+        y_init: &[f64],
+        goal: &[f64],
+        kappa: &[f64],
+    ) -> Self {
+        let nj = demo.n_joints;
+        let m = resp.m;
+        let c = m + 1;
+        let k = s.len();
+        let tf = demo.duration();
+        let w2 = row_weights(fit, demo, qd, qdd, goal);
+        let mut rows = vec![0.0; k * 3 * c];
+        let mut tmp = vec![0.0; 4 * c];
+        for (i, &si) in s.iter().enumerate() {
+            resp.rows_at(si, &mut tmp);
+            rows[i * 3 * c..(i + 1) * 3 * c].copy_from_slice(&tmp[..3 * c]);
+        }
+        let mut b = vec![0.0; nj * k * 3];
+        for i in 0..k {
+            for j in 0..nj {
+                let ix = i * nj + j;
+                let targets = [demo.q[ix] - goal[j], tf * qd[ix], tf * tf * qdd[ix]];
+                for d in 0..3 {
+                    let free = rows[(i * 3 + d) * c + m];
+                    b[(j * k + i) * 3 + d] = (targets[d] - (y_init[j] - goal[j]) * free) / kappa[j];
+                }
+            }
+        }
+        let mut ct = DMatrix::<f64>::zeros(m, 3);
+        for d in 0..3 {
+            for a in 0..m {
+                ct[(a, d)] = resp.at(resp.n, d, a);
+            }
+        }
+        let end = (0..nj * 3)
+            .map(|i| {
+                let (j, d) = (i / 3, i % 3);
+                -(y_init[j] - goal[j]) * resp.at(resp.n, d, m) / kappa[j]
+            })
+            .collect();
+        DecoderFit {
+            fit,
+            nj,
+            m,
+            c,
+            k,
+            w2,
+            rows,
+            b,
+            ct,
+            end,
+        }
+    }
+
+    /// Weight of sample `i`'s row of derivative `d` with acceleration-row weights `omega`
+    /// (None: all 1).
+    fn row_weight(&self, i: usize, d: usize, omega: Option<&[f64]>) -> f64 {
+        self.w2[d]
+            * if d == 2 {
+                omega.map_or(1.0, |o| o[i])
+            } else {
+                1.0
+            }
+    }
+
+    /// Row `(i, d)`'s basis columns.
+    fn row(&self, i: usize, d: usize) -> &[f64] {
+        let c = self.c;
+        &self.rows[(i * 3 + d) * c..(i * 3 + d) * c + self.m]
+    }
+
+    /// Normal matrix with acceleration-row weights `omega` (None: all 1).
+    fn gram(&self, omega: Option<&[f64]>) -> DMatrix<f64> {
+        let m = self.m;
+        let mut gm = DMatrix::<f64>::zeros(m, m);
+        for i in 0..self.k {
+            for d in 0..3 {
+                let wt = self.row_weight(i, d, omega);
+                if wt == 0.0 {
+                    continue;
+                }
+                let r = self.row(i, d);
+                for a in 0..m {
+                    let ra = r[a] * wt;
+                    if ra == 0.0 {
+                        continue;
+                    }
+                    for bb in a..m {
+                        gm[(a, bb)] += ra * r[bb];
+                    }
+                }
+            }
+        }
+        symmetrize_and_ridge(&mut gm, self.fit.ridge);
+        gm
+    }
+
+    /// Right-hand side of joint `j`'s normal equations.
+    fn rhs_of(&self, j: usize, omega: Option<&[f64]>) -> DMatrix<f64> {
+        let (m, k) = (self.m, self.k);
+        let mut rhs = DMatrix::<f64>::zeros(m, 1);
+        for i in 0..k {
+            for d in 0..3 {
+                let wt = self.row_weight(i, d, omega);
+                let bv = self.b[(j * k + i) * 3 + d] * wt;
+                if bv == 0.0 {
+                    continue;
+                }
+                let r = self.row(i, d);
+                for a in 0..m {
+                    rhs[(a, 0)] += r[a] * bv;
+                }
+            }
+        }
+        rhs
+    }
+
+    /// Least squares with the end state as equality constraint:
+    /// w = w_u - G^-1 C^T (C G^-1 C^T)^-1 (C w_u - d). One factor per normal matrix.
+    fn factor(&self, gm: DMatrix<f64>) -> Result<Factor, Error> {
+        let chol = gm.cholesky().ok_or(Error::Singular {
+            what: "decoder fit",
+        })?;
+        let gi_ct = chol.solve(&self.ct);
+        let s_inv = (self.ct.transpose() * &gi_ct)
+            .try_inverse()
+            .ok_or(Error::Singular {
+                what: "end-state constraint",
+            })?;
+        Ok(Factor { chol, gi_ct, s_inv })
+    }
+
+    /// Joint `j`'s weights from a factor and its right-hand side.
+    fn solve(&self, f: &Factor, rhs: DMatrix<f64>, j: usize) -> Vec<f64> {
+        let m = self.m;
+        let mut w = f.chol.solve(&rhs);
+        if self.fit.exact_end_state {
+            let mut res = DMatrix::<f64>::zeros(3, 1);
+            for d in 0..3 {
+                let cw: f64 = (0..m).map(|a| self.ct[(a, d)] * w[(a, 0)]).sum();
+                res[(d, 0)] = cw - self.end[j * 3 + d];
+            }
+            w -= &f.gi_ct * (&f.s_inv * res);
+        }
+        w.column(0).iter().copied().collect()
+    }
+
+    /// One normal matrix and one factorisation shared by all joints.
+    fn fit_shared(&self, weights: &mut Weights) -> Result<(), Error> {
+        let f = self.factor(self.gram(None))?;
+        for j in 0..self.nj {
+            let w = self.solve(&f, self.rhs_of(j, None), j);
+            weights.joint_mut(j).copy_from_slice(&w);
+        }
+        Ok(())
+    }
+
+    /// Lawson's iteration towards the smallest maximum acceleration error, per joint.
+    fn fit_minimax(&self, weights: &mut Weights) -> Result<(), Error> {
+        let k = self.k;
+        let mut omega = vec![1.0; k];
+        for j in 0..self.nj {
+            omega.fill(1.0);
+            let solve = |omega: &[f64]| -> Result<Vec<f64>, Error> {
+                let f = self.factor(self.gram(Some(omega)))?;
+                Ok(self.solve(&f, self.rhs_of(j, Some(omega)), j))
+            };
+            let mut w = solve(&omega)?;
+            for _ in 0..self.fit.minimax_iterations {
+                let mut sum = 0.0;
+                for i in 0..k {
+                    let r = self.row(i, 2);
+                    let pred: f64 = r.iter().zip(&w).map(|(x, y)| x * y).sum();
+                    let res = (pred - self.b[(j * k + i) * 3 + 2]).abs();
+                    omega[i] *= res + 1e-12;
+                    sum += omega[i];
+                }
+                let scale = k as f64 / sum;
+                for o in &mut omega {
+                    *o = (*o * scale).max(1e-6);
+                }
+                w = solve(&omega)?;
+            }
+            weights.joint_mut(j).copy_from_slice(&w);
         }
         Ok(())
     }
