@@ -3,6 +3,7 @@
 
 use serde::{Deserialize, Serialize};
 
+use crate::dispatch::cpu_dispatch;
 use crate::hermite::{interp_all, locate};
 use crate::linalg::dot;
 use crate::model::{Gains, Transition};
@@ -657,37 +658,19 @@ impl Dmp {
         self.sample_all(prim, opts, None, out, scratch)
     }
 
-    /// Samples at `times.sample_times(T)` into `out` from a `scratch` that `DecodeScratch::init`
-    /// set up, warped by `warp` if given; the sampling loop compiled for AVX2 + FMA where the CPU
-    /// has them (the interpolation kernel then inlines into it; the same operations).
-    fn sample_all(
-        &self,
-        prim: &Primitive,
-        times: &DecodeOptions,
-        warp: Option<&TimeWarp>,
-        out: &mut Trajectory,
-        scratch: &mut DecodeScratch,
-    ) -> Result<(), Error> {
-        #[cfg(target_arch = "x86_64")]
-        if std::arch::is_x86_feature_detected!("avx2") && std::arch::is_x86_feature_detected!("fma")
-        {
-            // SAFETY: the CPU has the features the function is compiled for (checked above).
-            return unsafe { self.sample_all_avx2(prim, times, warp, out, scratch) };
-        }
-        self.sample_all_body(prim, times, warp, out, scratch)
-    }
-
-    #[cfg(target_arch = "x86_64")]
-    #[target_feature(enable = "avx2,fma")]
-    unsafe fn sample_all_avx2(
-        &self,
-        prim: &Primitive,
-        times: &DecodeOptions,
-        warp: Option<&TimeWarp>,
-        out: &mut Trajectory,
-        scratch: &mut DecodeScratch,
-    ) -> Result<(), Error> {
-        self.sample_all_body(prim, times, warp, out, scratch)
+    cpu_dispatch! {
+        /// Samples at `times.sample_times(T)` into `out` from a `scratch` that
+        /// `DecodeScratch::init` set up, warped by `warp` if given; the sampling loop compiled for
+        /// AVX2 + FMA where the CPU has them (the interpolation kernel then inlines into it; the
+        /// same operations).
+        fn sample_all / sample_all_avx2 ["avx2", "fma"] (
+            &self,
+            prim: &Primitive,
+            times: &DecodeOptions,
+            warp: Option<&TimeWarp>,
+            out: &mut Trajectory,
+            scratch: &mut DecodeScratch,
+        ) -> Result<(), Error> => sample_all_body
     }
 
     #[inline(always)]

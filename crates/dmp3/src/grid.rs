@@ -9,6 +9,7 @@
 //! product, the transition's left-to-right sums), so the grid is the same bit for bit (tested in
 //! `tests/grid_reuse.rs` against the uncached decode).
 
+use crate::dispatch::cpu_dispatch;
 use crate::model::{Gains, Transition};
 use crate::{Dmp, Primitive};
 
@@ -55,13 +56,10 @@ pub(crate) fn integrate_grid(
     buf: &mut GridBuffers,
     grid: &mut Vec<f64>,
 ) {
-    #[cfg(target_arch = "x86_64")]
-    if std::arch::is_x86_feature_detected!("avx2") {
-        // SAFETY: the CPU has the feature the function is compiled for (checked above).
-        unsafe { integrate_grid_avx2(dmp, prim, inp, dirty, buf, grid) };
-        return;
-    }
-    integrate_grid_body(dmp, prim, inp, buf, grid);
+    cpu_dispatch!(
+        ["avx2"] => integrate_grid_avx2(dmp, prim, inp, dirty, buf, grid),
+        integrate_grid_body(dmp, prim, inp, buf, grid)
+    )
 }
 
 /// [`integrate_grid_body`] with AVX2 intrinsics, four joints per register (the portable body is

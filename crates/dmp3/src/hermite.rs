@@ -2,6 +2,8 @@
 //! interval (value and first three derivatives at each) to any point of it, and the kernel that
 //! interpolates every joint at once.
 
+use crate::dispatch::cpu_dispatch;
+
 /// Hermite interpolation on one RK4 interval: `H[d][m]` maps the 8 scaled node values
 /// `[L0, h L1, h^2 L2, h^3 L3, R0, h R1, h^2 R2, h^3 R3]` (value and first three derivatives at
 /// the left and right node) to `h^d` times the d-th derivative at `theta` (septic Hermite).
@@ -99,13 +101,10 @@ pub(crate) fn interp_all(
     right: &[f64],
     out: [&mut [f64]; 4],
 ) {
-    #[cfg(target_arch = "x86_64")]
-    if std::arch::is_x86_feature_detected!("avx2") {
-        // SAFETY: the CPU has the feature the function is compiled for (checked above).
-        unsafe { interp_all_avx2(theta, sc, left, right, out) };
-        return;
-    }
-    interp_all_body(&hermite(theta), sc, left, right, out);
+    cpu_dispatch!(
+        ["avx2"] => interp_all_avx2(theta, sc, left, right, out),
+        interp_all_body(&hermite(theta), sc, left, right, out)
+    )
 }
 
 /// [`interp_all`] with the four derivatives of one joint in one register: per joint one vector

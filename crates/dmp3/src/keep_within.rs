@@ -4,6 +4,7 @@
 
 use std::borrow::Cow;
 
+use crate::dispatch::cpu_dispatch;
 use crate::limits::{
     ActiveSet, CorrectionMetric, LimitCorrection, LimitScratch, NodeBound, PathLimits,
 };
@@ -82,38 +83,19 @@ impl Dmp {
         self.keep_within_impl(prim, limits, scratch, Some(decoded), true)
     }
 
-    /// The correction, compiled for AVX2 + FMA where the CPU has them (its scans and
-    /// bookkeeping, not only its kernels; the same operations, so the same results).
-    fn keep_within_impl(
-        &self,
-        prim: &mut Primitive,
-        limits: &PathLimits<'_>,
-        scratch: &mut LimitScratch,
-        decoded: Option<&crate::DecodeScratch>,
-        // `false`: the scan without the grid kernel (each pinned node's grid evaluated afresh;
-        // the reference of the tests).
-        use_kernel: bool,
-    ) -> Result<LimitCorrection, Error> {
-        #[cfg(target_arch = "x86_64")]
-        if std::arch::is_x86_feature_detected!("avx2") && std::arch::is_x86_feature_detected!("fma")
-        {
-            // SAFETY: the CPU has the features the function is compiled for (checked above).
-            return unsafe { self.keep_within_avx2(prim, limits, scratch, decoded, use_kernel) };
-        }
-        self.keep_within_body(prim, limits, scratch, decoded, use_kernel)
-    }
-
-    #[cfg(target_arch = "x86_64")]
-    #[target_feature(enable = "avx2,fma")]
-    unsafe fn keep_within_avx2(
-        &self,
-        prim: &mut Primitive,
-        limits: &PathLimits<'_>,
-        scratch: &mut LimitScratch,
-        decoded: Option<&crate::DecodeScratch>,
-        use_kernel: bool,
-    ) -> Result<LimitCorrection, Error> {
-        self.keep_within_body(prim, limits, scratch, decoded, use_kernel)
+    cpu_dispatch! {
+        /// The correction, compiled for AVX2 + FMA where the CPU has them (its scans and
+        /// bookkeeping, not only its kernels; the same operations, so the same results).
+        /// `use_kernel` `false`: the scan without the grid kernel (each pinned node's grid
+        /// evaluated afresh; the reference of the tests).
+        fn keep_within_impl / keep_within_avx2 ["avx2", "fma"] (
+            &self,
+            prim: &mut Primitive,
+            limits: &PathLimits<'_>,
+            scratch: &mut LimitScratch,
+            decoded: Option<&crate::DecodeScratch>,
+            use_kernel: bool,
+        ) -> Result<LimitCorrection, Error> => keep_within_body
     }
 
     /// The correction: the checks, the metric and the kernel, then each joint in turn.

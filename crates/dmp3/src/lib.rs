@@ -350,6 +350,7 @@
 #![allow(clippy::needless_range_loop)]
 
 mod decode;
+mod dispatch;
 mod encode;
 mod error;
 mod grid;

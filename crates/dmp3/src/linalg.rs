@@ -1,15 +1,12 @@
 //! Small dense linear algebra shared by the fits and the corrections.
 
+use crate::dispatch::cpu_dispatch;
+
 /// Dot product with four accumulators (lets the compiler vectorise the strict-order sum): the
 /// four accumulators in one AVX2 register when the CPU has it (the same sums, bit for bit).
 #[inline(always)]
 pub(crate) fn dot(a: &[f64], b: &[f64]) -> f64 {
-    #[cfg(target_arch = "x86_64")]
-    if std::arch::is_x86_feature_detected!("avx2") {
-        // SAFETY: the CPU has the feature the function is compiled for (checked above).
-        return unsafe { dot_avx2(a, b) };
-    }
-    dot_body(a, b)
+    cpu_dispatch!(["avx2"] => dot_avx2(a, b), dot_body(a, b))
 }
 
 #[cfg(target_arch = "x86_64")]

@@ -4,6 +4,7 @@
 //! the grid kernel that moves the scan grid with the correction.
 
 use crate::Error;
+use crate::dispatch::cpu_dispatch;
 use crate::hermite::{hermite, locate};
 use crate::linalg::{back_subst_t, forward_subst};
 
@@ -177,35 +178,16 @@ impl GridKernel {
         &self.rows[(3 * k + d) * self.m..(3 * k + d + 1) * self.m]
     }
 
-    /// `grid = grid0 + kj sum_r z_r alpha_r K_(k_r, d_r)` for the rows `(k_r, d_r, alpha_r)`.
-    pub(crate) fn combine(
-        &self,
-        grid0: &[f64],
-        rows: &[(usize, usize, f64)],
-        z: &[f64],
-        kj: f64,
-        grid: &mut [f64],
-    ) {
-        #[cfg(target_arch = "x86_64")]
-        if std::arch::is_x86_feature_detected!("avx2") {
-            // SAFETY: the CPU has the feature the function is compiled for (checked above).
-            unsafe { self.combine_avx2(grid0, rows, z, kj, grid) };
-            return;
-        }
-        self.combine_body(grid0, rows, z, kj, grid);
-    }
-
-    #[cfg(target_arch = "x86_64")]
-    #[target_feature(enable = "avx2")]
-    unsafe fn combine_avx2(
-        &self,
-        grid0: &[f64],
-        rows: &[(usize, usize, f64)],
-        z: &[f64],
-        kj: f64,
-        grid: &mut [f64],
-    ) {
-        self.combine_body(grid0, rows, z, kj, grid);
+    cpu_dispatch! {
+        /// `grid = grid0 + kj sum_r z_r alpha_r K_(k_r, d_r)` for the rows `(k_r, d_r, alpha_r)`.
+        pub(crate) fn combine / combine_avx2 ["avx2"] (
+            &self,
+            grid0: &[f64],
+            rows: &[(usize, usize, f64)],
+            z: &[f64],
+            kj: f64,
+            grid: &mut [f64],
+        ) => combine_body
     }
 
     /// [`GridKernel::combine`]: the change `sum_r c_r K_r` a block of [`COMBINE_BLOCK`] grid
@@ -295,13 +277,10 @@ pub(crate) fn grid_values(
     }
     // Every entry is written below: no zeroing first.
     grid.resize(2 * (n + 1), 0.0);
-    #[cfg(target_arch = "x86_64")]
-    if std::arch::is_x86_feature_detected!("avx2") && std::arch::is_x86_feature_detected!("fma") {
-        // SAFETY: the CPU has the features the function is compiled for (checked above).
-        unsafe { grid_values_fma(resp, w, e0, kj, grid) };
-        return;
-    }
-    grid_values_body(resp, w, e0, kj, grid);
+    cpu_dispatch!(
+        ["avx2", "fma"] => grid_values_fma(resp, w, e0, kj, grid),
+        grid_values_body(resp, w, e0, kj, grid)
+    )
 }
 
 /// The AVX2 kernel of [`grid_values`]: one 4-wide accumulator per row, the weights loaded once

@@ -1,6 +1,8 @@
 //! The scan's first look at the grid: blocks of nodes with none outside the bounds are passed
 //! over, four values per AVX2 comparison.
 
+use crate::dispatch::cpu_dispatch;
+
 /// Nodes per block of [`NodeScreen::clean`].
 const SCREEN_NODES: usize = 8;
 
@@ -77,20 +79,7 @@ impl NodeScreen {
             return None;
         }
         let full = grid.len() / per;
-        let mut bits = 0u64;
-        #[cfg(target_arch = "x86_64")]
-        if std::arch::is_x86_feature_detected!("avx2") {
-            // SAFETY: the CPU has the feature the function is compiled for (checked above).
-            bits = unsafe { self.out_blocks_avx2(&grid[..full * per]) };
-        } else {
-            for (b, block) in grid[..full * per].chunks_exact(per).enumerate() {
-                bits |= u64::from(!self.clean(block)) << b;
-            }
-        }
-        #[cfg(not(target_arch = "x86_64"))]
-        for (b, block) in grid[..full * per].chunks_exact(per).enumerate() {
-            bits |= u64::from(!self.clean(block)) << b;
-        }
+        let mut bits = self.whole_blocks(&grid[..full * per]);
         if full < blocks {
             bits |= u64::from(!self.clean(&grid[full * per..])) << full;
         }
@@ -98,6 +87,17 @@ impl NodeScreen {
     }
 
     /// [`NodeScreen::out_blocks`] of whole blocks.
+    fn whole_blocks(&self, grid: &[f64]) -> u64 {
+        cpu_dispatch!(["avx2"] => self.out_blocks_avx2(grid), {
+            let mut bits = 0u64;
+            for (b, block) in grid.chunks_exact(2 * SCREEN_NODES).enumerate() {
+                bits |= u64::from(!self.clean(block)) << b;
+            }
+            bits
+        })
+    }
+
+    /// [`NodeScreen::whole_blocks`] with AVX2.
     #[cfg(target_arch = "x86_64")]
     #[target_feature(enable = "avx2")]
     unsafe fn out_blocks_avx2(&self, grid: &[f64]) -> u64 {
@@ -111,16 +111,14 @@ impl NodeScreen {
 
     /// Whether no node of `block` (interleaved position and velocity, an even length) is out.
     fn clean(&self, block: &[f64]) -> bool {
-        #[cfg(target_arch = "x86_64")]
-        if std::arch::is_x86_feature_detected!("avx2") && block.len().is_multiple_of(4) {
-            // SAFETY: the CPU has the feature the function is compiled for (checked above).
-            return unsafe { self.clean_avx2(block) };
-        }
-        block.chunks_exact(2).all(|node| {
-            let (y, v) = (node[0] + self.add[0], node[1] * self.mul[1]);
-            let out = y > self.hi[0] || y < self.lo[0] || v.abs() > self.vd[1];
-            !out
-        })
+        cpu_dispatch!(
+            ["avx2"] if block.len().is_multiple_of(4) => self.clean_avx2(block),
+            block.chunks_exact(2).all(|node| {
+                let (y, v) = (node[0] + self.add[0], node[1] * self.mul[1]);
+                let out = y > self.hi[0] || y < self.lo[0] || v.abs() > self.vd[1];
+                !out
+            })
+        )
     }
 
     #[cfg(target_arch = "x86_64")]
