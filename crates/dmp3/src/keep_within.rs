@@ -16,7 +16,7 @@ use crate::{Dmp, Error, Primitive};
 impl Dmp {
     /// Changes the weights of every joint whose decoded path (on the RK4 grid) leaves
     /// `[lower + guard, upper - guard]`, by the smallest change that brings it back with the end
-    /// state unchanged (module docs), at most `max_nodes` active grid nodes per joint. The start
+    /// state unchanged (`limits` module docs), at most `max_nodes` active grid nodes per joint. The start
     /// and goal must lie inside the guarded range. Returns what was done; the caller checks the
     /// decoded result (samples between grid nodes can differ by interpolation).
     pub fn keep_within_limits(
@@ -43,7 +43,7 @@ impl Dmp {
     }
 
     /// [`Dmp::keep_within_limits`] with speed limits as well: joint ranges and speeds are
-    /// corrected together (one minimal change per joint), see the module docs. A joint whose
+    /// corrected together (one minimal change per joint), see the `limits` module docs. A joint whose
     /// start or goal lies outside its guarded range gets no position constraint (its speed is
     /// still bounded).
     pub fn keep_within(
@@ -193,6 +193,7 @@ struct Tables<'a> {
 type Violation = (usize, usize, f64, f64, f64);
 
 /// The node bounds of joint `j` at their nearest grid nodes: (node, derivative, lower, upper).
+#[inline(always)]
 fn fill_joint_bounds(
     out: &mut Vec<(usize, usize, f64, f64)>,
     bounds: &[NodeBound],
@@ -237,6 +238,7 @@ struct JointScan<'a> {
 }
 
 impl<'a> JointScan<'a> {
+    #[inline(always)]
     fn new(
         dmp: &Dmp,
         tables: Tables<'a>,

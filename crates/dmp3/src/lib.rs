@@ -118,7 +118,8 @@
 //! [`LimitScratch`]) pull a path that leaves its joint range, or a speed over a velocity limit,
 //! back onto the bound by the smallest weight change with the end state kept (active grid nodes
 //! added worst-first; [`CorrectionMetric::Acceleration`] measures the change by the decoded
-//! acceleration, so it spreads over the motion). Details in the `limits` module source.
+//! acceleration, so it spreads over the motion). Details in the `limits` module source (its
+//! steps in `keep_within`).
 //!
 //! ## Round trip (the numbers the issue asks for)
 //! **Real time-optimal trajectories** (the primary test set: what the planner encodes): 1020

@@ -78,6 +78,7 @@ pub struct LimitScratch {
 pub(crate) struct ActiveSet {
     /// The rows of C in metric space, row-major, `m` each.
     pub(crate) rows: Vec<f64>,
+    /// `b = [0; targets - value_A(w0)]`, one entry per row.
     pub(crate) rhs: Vec<f64>,
     /// `L^-1 rhs` for the Cholesky factor `L` of the rows so far: one entry more per row.
     pub(crate) fwd: Vec<f64>,
@@ -93,6 +94,7 @@ pub(crate) struct ActiveSet {
     pub(crate) dw: Vec<f64>,
     /// `(C C^T)^-1 rhs`.
     pub(crate) z: Vec<f64>,
+    /// Work row of `linalg::push_row`.
     pub(crate) tmp: Vec<f64>,
     /// Position and velocity at every grid node (see `response::grid_values`).
     pub(crate) grid: Vec<f64>,
