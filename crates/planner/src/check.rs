@@ -1,9 +1,12 @@
-//! The planner's checks: the request, the joint limits along the path, and the full-RNEA torque
-//! and velocity check of every sample.
+//! The checks of a decode: the joint limits along the path, the full-RNEA torque and velocity
+//! check of every sample, and the check between the samples at the check rate.
 
 use crate::error::PlanError;
-use crate::io::{PlanInput, PlanOutput};
-use crate::planner::{PlanScratch, Planner};
+use crate::planner::Planner;
+use crate::scratch::PlanScratch;
+
+/// A full check's (peak torque utilisation, its joint, peak velocity utilisation).
+pub(crate) type Check = (f64, usize, f64);
 
 /// Whether some `q` (rows of `lo.len()` joints) is more than 1e-9 beyond its joint's bounds, by
 /// the test of [`Planner::position_violation`] (`max(lo - q, q - hi) > 1e-9`).
@@ -59,58 +62,6 @@ pub(crate) struct Between {
 pub(crate) const PROBE_WINDOW: usize = 2;
 
 impl Planner {
-    pub(crate) fn check_input(&self, input: &PlanInput) -> Result<(), PlanError> {
-        let d = self.model.dof;
-        for (what, v) in [("q_start", &input.q_start), ("q_goal", &input.q_goal)] {
-            if v.len() != d {
-                return Err(PlanError::WrongLength {
-                    what,
-                    expected: d,
-                    got: v.len(),
-                });
-            }
-            for (j, &x) in v.iter().enumerate() {
-                if !x.is_finite() {
-                    return Err(PlanError::NonFinite {
-                        what,
-                        index: j,
-                        value: x,
-                    });
-                }
-                let (lo, hi) = (self.robot.lower[j], self.robot.upper[j]);
-                if x < lo || x > hi {
-                    return Err(PlanError::JointLimit {
-                        what,
-                        joint: j,
-                        name: self.robot.joint_names[j].clone(),
-                        value: x,
-                        lower: lo,
-                        upper: hi,
-                    });
-                }
-            }
-        }
-        let mu = input.payload;
-        if !mu.is_finite() {
-            return Err(PlanError::NonFinite {
-                what: "payload",
-                index: 0,
-                value: mu,
-            });
-        }
-        // A payload outside the trained range is the training-range check's (like a joint's: the
-        // optimal fallback answers it); a negative mass is no payload at all.
-        let (pmin, pmax) = self.model.payload_range;
-        if mu < 0.0 {
-            return Err(PlanError::PayloadRange {
-                value: mu,
-                min: pmin,
-                max: pmax,
-            });
-        }
-        Ok(())
-    }
-
     /// The worst decoded sample outside the joint limits, as the error to return.
     pub(crate) fn position_violation(&self, s: &PlanScratch) -> Option<PlanError> {
         let d = self.model.dof;
@@ -156,7 +107,7 @@ impl Planner {
 
     /// Full RNEA (friction included) at every sample of `s.dec` into `tau`; returns
     /// (peak torque utilisation, its joint, peak velocity utilisation).
-    pub(crate) fn full_check(&self, s: &mut PlanScratch, tau: &mut Vec<f64>) -> (f64, usize, f64) {
+    pub(crate) fn full_check(&self, s: &mut PlanScratch, tau: &mut Vec<f64>) -> Check {
         use tomp_dynamics::LANES;
         let d = self.model.dof;
         let k = s.dec.times.len();
@@ -206,47 +157,6 @@ impl Planner {
             }
         }
         (peak, joint, vpeak)
-    }
-
-    /// (max_j |q_j(T) - q_goal_j|, max_j |qd_j(T)|) of the samples in `s.dec`.
-    pub(crate) fn end_state_error(&self, s: &PlanScratch, input: &PlanInput) -> (f64, f64) {
-        let d = self.model.dof;
-        let Some(last) = s.dec.times.len().checked_sub(1).map(|k| k * d) else {
-            return (f64::INFINITY, f64::INFINITY);
-        };
-        (0..d).fold((0.0f64, 0.0f64), |(pe, ve), j| {
-            (
-                pe.max((s.dec.q[last + j] - input.q_goal[j]).abs()),
-                ve.max(s.dec.qd[last + j].abs()),
-            )
-        })
-    }
-
-    /// The joint of the largest end-state error (position, then velocity).
-    pub(crate) fn end_state_joint(&self, s: &PlanScratch, input: &PlanInput) -> usize {
-        let d = self.model.dof;
-        let last = s.dec.times.len().saturating_sub(1) * d;
-        let err = |j: usize| {
-            (s.dec.q[last + j] - input.q_goal[j]).abs() / self.settings.end_position_tolerance
-                + s.dec.qd[last + j].abs() / self.settings.end_velocity_tolerance
-        };
-        (0..d)
-            .max_by(|&a, &b| err(a).total_cmp(&err(b)))
-            .unwrap_or(0)
-    }
-
-    /// Moves the checked samples of `s.dec` into the output (swap: no copy, no allocation).
-    pub(crate) fn hand_over(&self, s: &mut PlanScratch, out: &mut PlanOutput) {
-        let tr = &mut out.trajectory;
-        tr.dof = self.model.dof;
-        tr.dt = self.model.dt;
-        // `s.dec` no longer holds the checked decode.
-        s.rigid_of = None;
-        std::mem::swap(&mut tr.times, &mut s.dec.times);
-        std::mem::swap(&mut tr.q, &mut s.dec.q);
-        std::mem::swap(&mut tr.qd, &mut s.dec.qd);
-        std::mem::swap(&mut tr.qdd, &mut s.dec.qdd);
-        std::mem::swap(&mut tr.jerk, &mut s.dec.jerk);
     }
 
     /// The check between the output samples of `s.dec` at the check rate: torque (full RNEA,
@@ -485,28 +395,5 @@ impl Planner {
             lower: self.robot.lower[b.excursion_joint],
             upper: self.robot.upper[b.excursion_joint],
         })
-    }
-
-    /// Hands the checked samples over and records what the checks found: the time scaling,
-    /// (peak torque utilisation, its joint, peak velocity utilisation), (end position error, end
-    /// velocity).
-    pub(crate) fn accept(
-        &self,
-        s: &mut PlanScratch,
-        out: &mut PlanOutput,
-        scale: f64,
-        (peak, joint, vpeak): (f64, usize, f64),
-        (pe, ve): (f64, f64),
-    ) {
-        self.hand_over(s, out);
-        out.time_scaling = scale;
-        out.time_warp.segments.clear();
-        out.time_warp.segments.extend_from_slice(&s.warp.segments);
-        out.duration = out.trajectory.duration();
-        out.peak_torque_utilization = peak;
-        out.peak_torque_joint = joint;
-        out.peak_velocity_utilization = vpeak;
-        out.end_position_error = pe;
-        out.end_velocity = ve;
     }
 }

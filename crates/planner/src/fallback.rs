@@ -7,48 +7,26 @@
 //! 1 kHz and the robot's nominal limits; what it returns is kept only when the planner's check
 //! passes within the torque margin too.
 
+use crate::check::Between;
 use crate::error::PlanError;
 use crate::io::{PlanInput, PlanOutput, Source};
-use crate::planner::{PlanScratch, Planner};
-use nalgebra::{Matrix3, Vector3};
+use crate::planner::Planner;
+use crate::scratch::PlanScratch;
+use crate::settings::Fallback;
 use tomp_dmp3::DecodeOptions;
 use tomp_dynamics::Payload;
 use tomp_optimal::{ModelDynamics, Status, Workspace};
 
-/// The fallback's per-thread optimal-planner workspace, made on first use (the slow path may
-/// allocate; the learned path never touches it). A clone starts empty.
-#[derive(Default)]
-pub(crate) struct FallbackScratch(Option<Box<(ModelDynamics, Workspace)>>);
-
-impl Clone for FallbackScratch {
-    fn clone(&self) -> Self {
-        FallbackScratch(None)
-    }
-}
-
-impl std::fmt::Debug for FallbackScratch {
-    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
-        f.write_str(if self.0.is_some() {
-            "FallbackScratch(ready)"
-        } else {
-            "FallbackScratch(empty)"
-        })
-    }
-}
-
 impl Planner {
-    /// The query's whole payload as every check sees it: its mass, its centre of mass (the
-    /// model's unless given) and its inertia (a point mass unless given), validated.
-    pub fn payload_of(&self, input: &PlanInput) -> Result<Payload, PlanError> {
-        let mut p = self.model.robot.payload(input.payload);
-        if let Some(c) = input.payload_com {
-            p.com = Vector3::new(c[0], c[1], c[2]);
-        }
-        if let Some([xx, yy, zz, xy, xz, yz]) = input.payload_inertia {
-            p.inertia = Matrix3::new(xx, xy, xz, xy, yy, yz, xz, yz, zz);
-        }
-        p.validate()?;
-        Ok(p)
+    /// Whether the refusal `e` of the learned plan goes to the optimal planner: with
+    /// [`Fallback::Optimal`], unless the settings make `e` an error of its own (out of range or
+    /// novel as errors) or it is not a refusal at all (a bad request, a failed solve).
+    pub(crate) fn falls_back(&self, e: &PlanError) -> bool {
+        let st = &self.settings;
+        let forced = matches!(e, PlanError::OutsideTrainingRange { .. })
+            && st.out_of_range_is_error
+            || matches!(e, PlanError::Novel { .. }) && st.novelty_is_error;
+        st.fallback == Fallback::Optimal && !forced && e.is_refusal()
     }
 
     /// Start equals goal: one sample at rest, checked (holding still against gravity must be
@@ -215,7 +193,7 @@ impl Planner {
         // (the optimiser's own tolerance) is removed by slowing the motion by that factor.
         let mut scale = 1.0;
         let (mut peak, mut joint, mut vpeak) = (f64::NAN, 0, f64::NAN);
-        let mut between = crate::check::Between::default();
+        let mut between = Between::default();
         for _ in 0..5 {
             self.sample_scaled(&sol.trajectory, dy, scale, s);
             (peak, joint, vpeak) = self.full_check(s, &mut out.trajectory.tau);
@@ -240,22 +218,8 @@ impl Planner {
                 max_scale: 1.0,
             });
         }
-        if let Some(e) = self
-            .position_violation(s)
-            .or_else(|| self.between_samples_limit(&between))
-        {
-            return Err(e);
-        }
-        let (pe, ve) = self.end_state_error(s, input);
-        if pe > st.end_position_tolerance || ve > st.end_velocity_tolerance {
-            return Err(PlanError::EndState {
-                position_error: pe,
-                velocity: ve,
-                joint: self.end_state_joint(s, input),
-            });
-        }
         s.warp.clear();
-        self.accept(s, out, scale, (peak, joint, vpeak), (pe, ve));
+        self.accept(input, s, out, scale, (peak, joint, vpeak), &between)?;
         out.source = Source::Optimal;
         out.fallback_reason = Some(reason);
         Ok(())

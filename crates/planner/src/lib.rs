@@ -89,6 +89,27 @@
 //! [`PlanScratch`] ([`Planner::scratch`]) and a [`PlanOutput`] ([`Planner::output`]), both sized
 //! for the longest expected trajectory, after which `plan_into` reuses their buffers.
 //!
+//! ## Source layout
+//! [`Planner::plan_into`] (`plan.rs`) is a sequence of stages, one file each, every stage a
+//! [`Planner`] method that reads and writes the per-thread [`PlanScratch`] (`scratch.rs`) and the
+//! [`PlanOutput`]:
+//!
+//! | stage | file | inputs -> outputs |
+//! |---|---|---|
+//! | validate | `validate.rs` | [`PlanInput`] -> its payload ([`Planner::validate`]), or the error |
+//! | predict | `predict.rs` | query -> GP outputs, novelty, warnings |
+//! | primitive | `predict.rs` | GP outputs -> end-state-corrected primitive |
+//! | decode | `decode.rs` | primitive, time scaling, warp -> samples |
+//! | corrections | `corrections.rs` | decoded prediction -> corrected primitive, its samples and full check |
+//! | checks | `check.rs` | samples -> joint-limit, full-RNEA and between-sample verdicts |
+//! | time scaling | `time_scaling.rs`, `slowdown.rs` | checked samples -> warp, uniform factor, their samples and checks |
+//! | acceptance | `accept.rs` | checked samples -> joint-limit and end-state verdict, the plan in the output |
+//! | fallback | `fallback.rs` | refusal -> the optimal planner's motion, checked and accepted alike |
+//!
+//! Below them: the [`Planner`] and its buffers (`planner.rs`), the request and result types
+//! (`io.rs`), the settings (`settings.rs`), the fixed tuning the stages share (`tuning.rs`), the
+//! model and its file (`model.rs`, [`file`](mod@file)) and the exact torque split ([`scaling`]).
+//!
 //! ## Performance (IRB1100, m = 8500, 13 inputs, one thread; `cargo bench -p tomp-planner --bench plan`)
 //! Thread CPU time per plan, median / p99: 334 / 650 µs with k = 82 weight components (what the
 //! default tolerance keeps on real time-optimal data), against 670 µs / 1.43 ms uncompressed
@@ -116,16 +137,20 @@
 #![deny(missing_docs)]
 #![allow(clippy::needless_range_loop)]
 
+mod accept;
 mod check;
 pub mod clock;
 mod corrections;
+mod decode;
 mod error;
 mod fallback;
 pub mod file;
 mod info;
 mod io;
 mod model;
+mod plan;
 mod planner;
+mod predict;
 #[cfg(doctest)]
 #[doc = include_str!("../README.md")]
 mod readme {}
@@ -133,20 +158,25 @@ mod resample;
 mod ros;
 mod ros_yaml;
 pub mod scaling;
+mod scratch;
 mod settings;
 mod slowdown;
 mod targets;
+mod time_scaling;
 mod trajectory;
+mod tuning;
+mod validate;
 
 pub use error::PlanError;
 pub use file::ModelHeader;
 pub use info::{InputInfo, ModelInfo};
 pub use io::{PlanInput, PlanOutput, PlanWork, Source, Warnings};
 pub use model::{OutputBasis, RobotSpec, TrainedModel, fixed_inputs, input_name};
-pub use planner::{PlanScratch, Planner};
+pub use planner::Planner;
 pub use resample::{MAX_RESAMPLE_RATE_HZ, check_rate};
 pub use ros::{FollowJointTrajectoryGoal, JointTrajectory, JointTrajectoryPoint, RosDuration};
 pub use ros_yaml::yaml_float;
+pub use scratch::PlanScratch;
 pub use settings::{Fallback, NoveltyMode, PlanSettings, TimeScaling};
 pub use targets::TargetCorrection;
 pub use trajectory::{State, Trajectory};

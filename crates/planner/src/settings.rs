@@ -207,47 +207,6 @@ fn slowdown_ramp() -> f64 {
     0.05
 }
 
-/// The torque correction aims this far (utilisation) under the time-scaling goal.
-pub(crate) const TORQUE_GUARD: f64 = 0.01;
-
-/// Segments a plan's local slow-down may hold (passes times clusters per pass, plus one per pass).
-pub(crate) const WARP_CAPACITY: usize =
-    crate::slowdown::SLOWDOWN_PASSES * (crate::slowdown::MAX_CLUSTERS + 1);
-
-/// Passes of the torque correction.
-pub(crate) const TORQUE_PASSES: usize = 2;
-
-/// Raises of the time scaling by the check between the samples before the plan is refused.
-pub(crate) const BETWEEN_RAISES: usize = 20;
-
-/// A raise for a torque peak between the samples aims this far (utilisation) under the allowed
-/// peak (the samples move when the motion is re-decoded).
-pub(crate) const BETWEEN_GUARD: f64 = 0.001;
-
-/// The smallest first raise of the time scaling by the check between the samples (relative);
-/// each further raise of the same plan at least doubles it. A fixed smallest step makes the
-/// duration jump by that step when a query's peak crosses the cap by a hair: with 0.2 %, a start
-/// moved by an encoder's 1e-4 rad changed 7 of 1,000 4.1 plans by 0.2 %.
-pub(crate) const BETWEEN_FIRST_STEP: f64 = 2e-4;
-
-/// Largest relative speed overshoot of the prediction that the first torque correction removes
-/// together with the torque peaks (one correction and decode fewer) instead of a correction of
-/// its own before the torque check. Measured on the 2,025 4.1 test queries: 0.01, 0.03 and all
-/// (0.15) give 0.895 %, 0.903 % and 0.929 % mean sub-optimality (0.895 % corrected apart) and
-/// 0 %, -6 % and -9 % instructions in the slowest plans; the torque bounds of a merged pass
-/// are linearised on the decode before the speed correction.
-pub(crate) const SPEED_MERGE: f64 = 0.03;
-
-/// Relative guard under the velocity limits used by the speed correction.
-pub(crate) const SPEED_GUARD: f64 = 2e-3;
-
-/// Active grid nodes per joint the path and speed correction may pin (a speed plateau needs a
-/// few dozen; a position excursion a handful).
-pub(crate) const CORRECTION_NODES: usize = 24;
-
-/// Guard inside the joint limits used by the path correction (rad).
-pub(crate) const LIMIT_GUARD: f64 = 1e-3;
-
 /// The time-scaling rule of [`crate::Planner::plan`]. Time scaling `t -> s t` keeps the path and scales
 /// the inertial and Coriolis torques by `1/s^2`; gravity does not scale and friction follows the
 /// velocity `qd/s`, so the planner evaluates the exact torque split at each candidate `s`.

@@ -11,16 +11,12 @@
 //! again; what is still over after [`SLOWDOWN_PASSES`] passes is left to the uniform scaling,
 //! applied on top of the warp (the two together within `max_time_scaling`).
 
+use crate::check::Check;
 use crate::error::PlanError;
-use crate::planner::{PlanScratch, Planner};
+use crate::planner::Planner;
+use crate::scratch::PlanScratch;
+use crate::tuning::{MAX_CLUSTERS, SLOWDOWN_PASSES};
 use tomp_dmp3::{Primitive, WarpSegment};
-
-/// Passes of the local slow-down before the uniform scaling takes over.
-pub(crate) const SLOWDOWN_PASSES: usize = 3;
-
-/// Clusters one pass may add (more: the violation is spread out; the uniform scaling is the
-/// better tool).
-pub(crate) const MAX_CLUSTERS: usize = 8;
 
 /// The local slow-down aims this far (utilisation) under the allowed peak.
 const SLOWDOWN_GUARD: f64 = 0.005;
@@ -37,8 +33,8 @@ impl Planner {
         prim: &Primitive,
         allowed: f64,
         tau: &mut Vec<f64>,
-        mut check: (f64, usize, f64),
-    ) -> Result<(f64, usize, f64), PlanError> {
+        mut check: Check,
+    ) -> Result<Check, PlanError> {
         let st = &self.settings;
         let theta = prim.duration;
         let ramp = (st.slowdown_ramp / theta).max(1e-3);

@@ -12,7 +12,8 @@
 
 use crate::error::PlanError;
 use crate::io::PlanOutput;
-use crate::planner::{PlanScratch, Planner};
+use crate::planner::Planner;
+use crate::scratch::PlanScratch;
 use serde::{Deserialize, Serialize};
 use tomp_dmp3::Primitive;
 use tomp_dynamics::Payload;
