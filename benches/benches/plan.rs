@@ -300,7 +300,7 @@ fn accuracy(full: &TrainedModel, pca: &TrainedModel, qs: &[PlanInput]) {
     let (mut truth, mut yf, mut yp) = (Vec::new(), Vec::new(), Vec::new());
     let mut rel = Vec::new();
     for (i, q) in qs.iter().enumerate().take(300) {
-        let r = record(i, &q.q_start, &q.q_goal, q.payload, &mut gt);
+        let r = record(i, &q.q_start, &q.q_goal, q.payload.mass, &mut gt);
         let k = r.q.len() / 6;
         let mut times: Vec<f64> = (0..k).map(|i| i as f64 * DT).collect();
         *times.last_mut().unwrap() = r.duration;
@@ -526,7 +526,7 @@ fn bench(c: &mut Criterion) {
     );
     let mut robot = planner.robot().clone();
     robot
-        .set_payload(&planner.model().robot.payload(qs[0].payload))
+        .set_payload(&planner.model().robot.payload(qs[0].payload.mass))
         .unwrap();
     let mut data = tomp_dynamics::Data::new(&robot);
     g.bench_function("baseline: full RNEA at every sample alone", |b| {

@@ -5,8 +5,8 @@ use anyhow::{Context, Result, bail};
 use std::io::Write;
 use std::path::{Path, PathBuf};
 use tomp_planner::{
-    Fallback, FollowJointTrajectoryGoal, MAX_RESAMPLE_RATE_HZ, PlanInput, PlanSettings, Source,
-    Trajectory, check_rate,
+    Fallback, FollowJointTrajectoryGoal, MAX_RESAMPLE_RATE_HZ, PlanInput, PlanPayload,
+    PlanSettings, Source, Trajectory, check_rate,
 };
 
 /// The examples at the end of `--help` (parsed by the CLI's tests).
@@ -211,9 +211,13 @@ pub fn run(a: &PlanArgs) -> Result<()> {
         .as_ref()
         .map(|v| [v[0], v[1], v[2], v[3], v[4], v[5]]);
     let input = PlanInput {
-        payload_com: a.payload_com,
-        payload_inertia: inertia,
-        ..PlanInput::new(a.q_start.clone(), a.q_goal.clone(), a.payload_mass)
+        q_start: a.q_start.clone(),
+        q_goal: a.q_goal.clone(),
+        payload: PlanPayload {
+            mass: a.payload_mass,
+            com: a.payload_com,
+            inertia,
+        },
     };
     // With the goal on stdout, the summary goes to stderr.
     let yaml_stdout = a.format == Format::FollowJointTrajectory;

@@ -210,7 +210,7 @@ fn a_change_of_1e_9_in_any_input_moves_the_duration_by_less_than_1e_6() {
             match k {
                 k if k < 6 => x.q_start[k] += e,
                 k if k < 12 => x.q_goal[k - 6] += e,
-                _ => x.payload = (x.payload + e).abs(),
+                _ => x.payload.mass = (x.payload.mass + e).abs(),
             }
             let out = p.plan(&x).unwrap();
             assert_eq!(out.source, base.source, "input {k}");

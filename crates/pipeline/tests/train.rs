@@ -102,12 +102,7 @@ fn fixture_models_match_a_fresh_training() {
         let qs = if d == 6 {
             queries(8, 77)
         } else {
-            vec![tomp_planner::PlanInput {
-                q_start: vec![-0.8],
-                q_goal: vec![0.9],
-                payload: 0.5,
-                ..Default::default()
-            }]
+            vec![tomp_planner::PlanInput::new(vec![-0.8], vec![0.9], 0.5)]
         };
         for q in &qs {
             let (pa, pb) = (a.plan(q), b.plan(q));

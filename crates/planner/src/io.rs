@@ -3,29 +3,23 @@
 #[allow(unused_imports)]
 use crate::settings::{NoveltyMode, PlanSettings, TimeScaling};
 use crate::trajectory::Trajectory;
+use nalgebra::{Matrix3, Vector3};
 use serde::{Deserialize, Serialize};
 use tomp_dmp3::Primitive;
+use tomp_dynamics::Payload;
 
-/// A planning request: rest-to-rest from `q_start` to `q_goal` carrying a payload of `payload`
-/// kg. The GP conditions on the mass (what it was trained on); the torque check, the corrections,
+/// A planning request: rest-to-rest from `q_start` to `q_goal` carrying `payload`. The GP
+/// conditions on the payload's mass (what it was trained on); the torque check, the corrections,
 /// the time scaling and the fallback use the whole payload (mass, centre of mass, inertia).
+/// [`crate::Planner::validate`] checks a request as every plan does.
 #[derive(Clone, Debug, Default, PartialEq, Serialize, Deserialize)]
 pub struct PlanInput {
     /// Start configuration, length dof (rad).
     pub q_start: Vec<f64>,
     /// Goal configuration, length dof (rad).
     pub q_goal: Vec<f64>,
-    /// Payload mass (kg).
-    pub payload: f64,
-    /// Payload centre of mass in the tool (tip-link) frame (m); `None`: the model's
-    /// [`crate::RobotSpec::payload_com`] (where the training data had it).
-    #[serde(default)]
-    pub payload_com: Option<[f64; 3]>,
-    /// Payload rotational inertia about its centre of mass, tool-frame axes, as
-    /// `[ixx, iyy, izz, ixy, ixz, iyz]` (kg·m², symmetric positive semi-definite); `None`: a point
-    /// mass.
-    #[serde(default)]
-    pub payload_inertia: Option<[f64; 6]>,
+    /// The payload.
+    pub payload: PlanPayload,
 }
 
 impl PlanInput {
@@ -34,19 +28,60 @@ impl PlanInput {
         PlanInput {
             q_start,
             q_goal,
-            payload: mass,
-            payload_com: None,
-            payload_inertia: None,
+            payload: PlanPayload::point_mass(mass),
         }
     }
 
-    /// The GP's query vector `x = (q_start, q_goal, payload)`, length `2 dof + 1`.
+    /// The GP's query vector `x = (q_start, q_goal, payload mass)`, length `2 dof + 1`.
     pub fn query(&self) -> Vec<f64> {
         let mut x = Vec::with_capacity(self.q_start.len() + self.q_goal.len() + 1);
         x.extend_from_slice(&self.q_start);
         x.extend_from_slice(&self.q_goal);
-        x.push(self.payload);
+        x.push(self.payload.mass);
         x
+    }
+}
+
+/// The payload of a request, as given: its centre of mass and inertia default to the model's
+/// (where the training data had the payload: a point mass at
+/// [`crate::RobotSpec::payload_com`]), which [`PlanPayload::resolve`] fills in.
+#[derive(Clone, Copy, Debug, Default, PartialEq, Serialize, Deserialize)]
+pub struct PlanPayload {
+    /// Mass (kg).
+    pub mass: f64,
+    /// Centre of mass in the tool (tip-link) frame (m); `None`: the model's.
+    #[serde(default)]
+    pub com: Option<[f64; 3]>,
+    /// Rotational inertia about the centre of mass, tool-frame axes, as
+    /// `[ixx, iyy, izz, ixy, ixz, iyz]` (kg·m², symmetric positive semi-definite); `None`: a point
+    /// mass.
+    #[serde(default)]
+    pub inertia: Option<[f64; 6]>,
+}
+
+impl PlanPayload {
+    /// A point mass of `mass` kg at the model's payload centre of mass.
+    pub fn point_mass(mass: f64) -> Self {
+        PlanPayload {
+            mass,
+            com: None,
+            inertia: None,
+        }
+    }
+
+    /// The whole payload, with `default_com` (the model's) where none is given; not validated
+    /// ([`crate::Planner::payload_of`] is).
+    pub fn resolve(&self, default_com: [f64; 3]) -> Payload {
+        let c = self.com.unwrap_or(default_com);
+        let inertia = match self.inertia {
+            Some([xx, yy, zz, xy, xz, yz]) => Matrix3::new(xx, xy, xz, xy, yy, yz, xz, yz, zz),
+            None => Matrix3::zeros(),
+        };
+        Payload {
+            mass: self.mass,
+            com: Vector3::new(c[0], c[1], c[2]),
+            inertia,
+        }
     }
 }
 

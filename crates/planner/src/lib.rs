@@ -170,7 +170,7 @@ mod validate;
 pub use error::PlanError;
 pub use file::ModelHeader;
 pub use info::{InputInfo, ModelInfo};
-pub use io::{PlanInput, PlanOutput, PlanWork, Source, Warnings};
+pub use io::{PlanInput, PlanOutput, PlanPayload, PlanWork, Source, Warnings};
 pub use model::{OutputBasis, RobotSpec, TrainedModel, fixed_inputs, input_name};
 pub use planner::Planner;
 pub use resample::{MAX_RESAMPLE_RATE_HZ, check_rate};

@@ -25,7 +25,7 @@ impl Planner {
         let st = &self.settings;
         s.x[..d].copy_from_slice(&input.q_start);
         s.x[d..2 * d].copy_from_slice(&input.q_goal);
-        s.x[2 * d] = input.payload;
+        s.x[2 * d] = input.payload.mass;
 
         // Training range.
         for k in 0..din {

@@ -4,7 +4,6 @@
 use crate::error::PlanError;
 use crate::io::PlanInput;
 use crate::planner::Planner;
-use nalgebra::{Matrix3, Vector3};
 use tomp_dynamics::Payload;
 
 impl Planner {
@@ -49,7 +48,7 @@ impl Planner {
                 }
             }
         }
-        let mu = input.payload;
+        let mu = input.payload.mass;
         if !mu.is_finite() {
             return Err(PlanError::NonFinite {
                 what: "payload",
@@ -73,13 +72,7 @@ impl Planner {
     /// The query's whole payload as every check sees it: its mass, its centre of mass (the
     /// model's unless given) and its inertia (a point mass unless given), validated.
     pub fn payload_of(&self, input: &PlanInput) -> Result<Payload, PlanError> {
-        let mut p = self.model.robot.payload(input.payload);
-        if let Some(c) = input.payload_com {
-            p.com = Vector3::new(c[0], c[1], c[2]);
-        }
-        if let Some([xx, yy, zz, xy, xz, yz]) = input.payload_inertia {
-            p.inertia = Matrix3::new(xx, xy, xz, xy, yy, yz, xz, yz, zz);
-        }
+        let p = input.payload.resolve(self.model.robot.payload_com);
         p.validate()?;
         Ok(p)
     }

@@ -194,9 +194,9 @@ fn with_the_fallback_off_an_untrusted_query_is_an_error_naming_the_cause() {
 fn a_payload_off_the_flange_is_checked_with_its_own_centre_of_mass_and_inertia() {
     let p = planner(Fallback::Refuse);
     for (i, mut q) in queries(6, 9).into_iter().enumerate() {
-        q.payload = 3.0;
-        q.payload_com = Some([0.10, -0.03 * i as f64, 0.08]);
-        q.payload_inertia = Some([0.02, 0.025, 0.015, 0.001, -0.0005, 0.0]);
+        q.payload.mass = 3.0;
+        q.payload.com = Some([0.10, -0.03 * i as f64, 0.08]);
+        q.payload.inertia = Some([0.02, 0.025, 0.015, 0.001, -0.0005, 0.0]);
         let out = p.plan(&q).unwrap();
         // Independent RNEA with the same payload: the planner's torques are those.
         let mut m = Model::from_urdf_str(IRB).unwrap();
@@ -247,9 +247,9 @@ fn a_payload_off_the_flange_is_checked_with_its_own_centre_of_mass_and_inertia()
     }
     // A non-physical inertia is a typed error, not a plan.
     let mut q = queries(1, 9)[0].clone();
-    q.payload_inertia = Some([-1.0, 0.0, 0.0, 0.0, 0.0, 0.0]);
+    q.payload.inertia = Some([-1.0, 0.0, 0.0, 0.0, 0.0, 0.0]);
     assert!(matches!(p.plan(&q), Err(PlanError::Dynamics(_))));
-    q.payload_inertia = None;
-    q.payload_com = Some([f64::NAN, 0.0, 0.0]);
+    q.payload.inertia = None;
+    q.payload.com = Some([f64::NAN, 0.0, 0.0]);
     assert!(matches!(p.plan(&q), Err(PlanError::Dynamics(_))));
 }

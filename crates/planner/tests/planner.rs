@@ -107,7 +107,7 @@ fn every_planned_trajectory_is_within_the_margin_and_ends_at_rest() {
         let out = planner.plan(q).unwrap();
         check_trajectory(q, &out, 1.05);
         prolonged += (out.time_scaling > 1.0) as usize;
-        let truth = duration(&q.q_start, &q.q_goal, q.payload);
+        let truth = duration(&q.q_start, &q.q_goal, q.payload.mass);
         err = err.max((out.predicted_duration - truth).abs() / truth);
         errs.push((out.predicted_duration - truth).abs() / truth);
         assert!(out.calculation_duration > 0.0);
@@ -340,7 +340,7 @@ fn bad_inputs_are_typed_errors() {
         })
     ));
     let mut q = good.clone();
-    q.payload = f64::INFINITY;
+    q.payload.mass = f64::INFINITY;
     assert!(matches!(
         planner.plan(&q),
         Err(PlanError::NonFinite {
@@ -365,7 +365,7 @@ fn bad_inputs_are_typed_errors() {
     // A payload above the trained range is a query like a joint outside its range: the optimal
     // fallback answers it and says why; without the fallback it is refused with the input named.
     let mut q = good.clone();
-    q.payload = 5.0;
+    q.payload.mass = 5.0;
     let out = planner.plan(&q).unwrap();
     assert_eq!(out.source, Source::Optimal);
     let reason = out.fallback_reason.as_deref().unwrap();
@@ -384,7 +384,7 @@ fn bad_inputs_are_typed_errors() {
         refusing.plan(&q),
         Err(PlanError::OutsideTrainingRange { index: 12, .. })
     ));
-    q.payload = -0.5;
+    q.payload.mass = -0.5;
     assert!(matches!(
         planner.plan(&q),
         Err(PlanError::PayloadRange { .. })
@@ -395,7 +395,7 @@ fn bad_inputs_are_typed_errors() {
 fn plan_batch_equals_one_plan_at_a_time() {
     let planner = Planner::from_trained(standin().clone()).unwrap();
     let mut qs = queries(24, 31);
-    qs[5].payload = f64::NAN; // one refused query keeps its place
+    qs[5].payload.mass = f64::NAN; // one refused query keeps its place
     let batch = planner.plan_batch(&qs);
     assert_eq!(batch.len(), qs.len());
     for (q, b) in qs.iter().zip(&batch) {
@@ -466,7 +466,7 @@ fn fewer_components_drop_exactly_their_share_of_the_weights() {
             .iter()
             .chain(&q.q_goal)
             .copied()
-            .chain([q.payload])
+            .chain([q.payload.mass])
             .collect();
         full.predict_mean_into(&x, &mut sf, &mut gf, &mut wf)
             .unwrap();

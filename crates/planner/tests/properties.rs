@@ -31,17 +31,17 @@ fn request(rng: &mut ChaCha8Rng, good: &[PlanInput], lower: &[f64], upper: &[f64
         2 => q.q_start[j] = [f64::NAN, f64::INFINITY, f64::NEG_INFINITY][rng.random_range(0..3)],
         3 => q.q_goal[j] = upper[j] + rng.random_range(1e-6..1.0), // past a joint limit
         4 => q.q_start[j] = lower[j] - rng.random_range(1e-6..1.0),
-        5 => q.payload = [4.0, 0.0, 4.5, 7.0, -0.1, f64::NAN][rng.random_range(0..6)],
+        5 => q.payload.mass = [4.0, 0.0, 4.5, 7.0, -0.1, f64::NAN][rng.random_range(0..6)],
         6 => q.q_goal.truncate(rng.random_range(0..6)), // wrong length
         7 => q.q_goal[j] = rng.random_range(lower[j]..upper[j]), // anywhere in the limits
         8 => {
-            q.payload_com = Some([
+            q.payload.com = Some([
                 rng.random_range(-0.1..0.1),
                 rng.random_range(-0.1..0.1),
                 rng.random_range(0.0..0.15),
             ])
         }
-        9 => q.payload_inertia = Some([rng.random_range(-0.01..0.05), 0.02, 0.02, 0.0, 0.0, 0.0]),
+        9 => q.payload.inertia = Some([rng.random_range(-0.01..0.05), 0.02, 0.02, 0.0, 0.0, 0.0]),
         _ => {}
     }
     q

@@ -57,7 +57,7 @@ fn utilisation(planner: &Planner, prim: &tomp_dmp3::Primitive, payload: f64) -> 
 
 /// The model's payload convention (its centre of mass) with the request's mass.
 fn payload(q: &tomp_planner::PlanInput) -> tomp_dynamics::Payload {
-    standin().robot.payload(q.payload)
+    standin().robot.payload(q.payload.mass)
 }
 
 #[test]
@@ -71,7 +71,7 @@ fn a_target_over_its_limits_is_corrected_at_its_own_duration() {
         let mut prim = plan.primitive.clone();
         prim.duration /= 1.25;
         let given = prim.clone();
-        let (tp0, vp0, _) = utilisation(&planner, &prim, q.payload);
+        let (tp0, vp0, _) = utilisation(&planner, &prim, q.payload.mass);
         let c = planner
             .correct_target(&mut prim, &payload(&q), 1.0, 4, &mut s, &mut out)
             .unwrap();
@@ -84,7 +84,7 @@ fn a_target_over_its_limits_is_corrected_at_its_own_duration() {
         // Same motion ends, same duration.
         assert_eq!(prim.duration, given.duration);
         assert_eq!((&prim.y_init, &prim.goal), (&given.y_init, &given.goal));
-        let (tp, vp, end) = utilisation(&planner, &prim, q.payload);
+        let (tp, vp, end) = utilisation(&planner, &prim, q.payload.mass);
         assert!(end < 1e-6, "end state off by {end}");
         assert!((c.torque_after - tp).abs() <= 1e-9 * tp, "{c:?} vs {tp}");
         assert!((c.speed_after - vp).abs() <= 1e-9 * vp, "{c:?} vs {vp}");

@@ -13,28 +13,28 @@ use pyo3::types::{PyDict, PyList};
 use rayon::prelude::*;
 use std::sync::{Arc, Mutex};
 use std::time::Instant;
-use tomp_planner::{FollowJointTrajectoryGoal, PlanError, PlanInput, PlanScratch, PlanSettings};
+use tomp_planner::{
+    FollowJointTrajectoryGoal, PlanError, PlanInput, PlanPayload, PlanScratch, PlanSettings,
+};
 
 /// The payload argument of `plan`: a mass in kg (a point mass where the training data had the
 /// payload), or a `tomp.Payload` whose centre of mass and inertia the planner's checks then use
 /// (a `Payload` with a zero centre of mass and inertia counts as a mass only).
-type PlanPayload = (f64, Option<[f64; 3]>, Option<[f64; 6]>);
-
 fn plan_payload(obj: Option<&Bound<'_, PyAny>>) -> PyResult<PlanPayload> {
     let Some(o) = obj.filter(|o| !o.is_none()) else {
-        return Ok((0.0, None, None));
+        return Ok(PlanPayload::point_mass(0.0));
     };
     if let Ok(p) = o.cast::<Payload>() {
         let p = p.get();
         if p.is_point_at_origin() {
-            return Ok((p.mass, None, None));
+            return Ok(PlanPayload::point_mass(p.mass));
         }
         let r = p.to_rust();
         let i = r.inertia;
-        return Ok((
-            r.mass,
-            Some([r.com.x, r.com.y, r.com.z]),
-            Some([
+        return Ok(PlanPayload {
+            mass: r.mass,
+            com: Some([r.com.x, r.com.y, r.com.z]),
+            inertia: Some([
                 i[(0, 0)],
                 i[(1, 1)],
                 i[(2, 2)],
@@ -42,11 +42,11 @@ fn plan_payload(obj: Option<&Bound<'_, PyAny>>) -> PyResult<PlanPayload> {
                 i[(0, 2)],
                 i[(1, 2)],
             ]),
-        ));
+        });
     }
     // NaN and infinities pass: the planner rejects them with its own message.
     o.extract::<f64>()
-        .map(|m| (m, None, None))
+        .map(PlanPayload::point_mass)
         .map_err(|_| PyTypeError::new_err("payload must be a mass in kg (float) or a tomp.Payload"))
 }
 
@@ -56,15 +56,11 @@ fn plan_input(
     q_goal: &Bound<'_, PyAny>,
     payload: Option<&Bound<'_, PyAny>>,
 ) -> PyResult<PlanInput> {
-    let (mass, com, inertia) = plan_payload(payload)?;
+    let payload = plan_payload(payload)?;
     Ok(PlanInput {
-        payload_com: com,
-        payload_inertia: inertia,
-        ..PlanInput::new(
-            vector_unchecked(q_start, "q_start")?,
-            vector_unchecked(q_goal, "q_goal")?,
-            mass,
-        )
+        q_start: vector_unchecked(q_start, "q_start")?,
+        q_goal: vector_unchecked(q_goal, "q_goal")?,
+        payload,
     })
 }
 

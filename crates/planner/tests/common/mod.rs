@@ -80,11 +80,12 @@ pub fn queries(n: usize, seed: u64) -> Vec<tomp_planner::PlanInput> {
 /// The request's whole payload, built here from its fields (not by the planner).
 pub fn payload_of(q: &tomp_planner::PlanInput) -> tomp_dynamics::Payload {
     let c = q
-        .payload_com
+        .payload
+        .com
         .unwrap_or(RobotSpec::from_urdf(IRB).payload_com);
-    let [xx, yy, zz, xy, xz, yz] = q.payload_inertia.unwrap_or([0.0; 6]);
+    let [xx, yy, zz, xy, xz, yz] = q.payload.inertia.unwrap_or([0.0; 6]);
     tomp_dynamics::Payload {
-        mass: q.payload,
+        mass: q.payload.mass,
         com: nalgebra::Vector3::new(c[0], c[1], c[2]),
         inertia: nalgebra::Matrix3::new(xx, xy, xz, xy, yy, yz, xz, yz, zz),
     }
