@@ -7,10 +7,13 @@
 //! - [`robot::Robot`] (`tomp.Robot`): a `tomp_dynamics::Model` and its `Data`: limits, payload,
 //!   `rnea`, `crba`, `aba`, forward kinematics and inverse kinematics (analytic OPW and UR,
 //!   numeric); vectors in and out as 1-D numpy arrays, batches as 2-D (`(K, nv)`).
+//!   [`payload::Payload`] (`tomp.Payload`): mass, centre of mass and inertia, checked when made.
 //! - [`optimal::optimal`] (`tomp.optimal`): one time-optimal, torque-limited motion (tomp-optimal),
 //!   sampled like `tomp optimal --json`.
 //! - [`planner::Planner`] (`tomp.Planner`): the learned planner; `plan` releases the GIL and reuses
-//!   a pool of per-thread workspaces, `plan_batch` plans on every core (rayon) without the GIL.
+//!   a pool of per-thread workspaces, `plan_batch` plans on every core (rayon) without the GIL;
+//!   its queries are converted by [`queries`], its results are [`plan_output::PlanOutput`]
+//!   (`tomp.PlanOutput`) and [`trajectory::Trajectory`] (`tomp.Trajectory`).
 //! - [`dmp3`] (`tomp.dmp3`): the DMP³ codec, without any robot.
 //! - [`cli::main`] (`tomp._tomp.main`): the `tomp` command line (crate tomp-cli), the entry point
 //!   of the wheel's `tomp` console script.
@@ -45,8 +48,12 @@ pub mod convert;
 pub mod dmp3;
 pub mod errors;
 pub mod optimal;
+pub mod payload;
+pub mod plan_output;
 pub mod planner;
+pub mod queries;
 pub mod robot;
+pub mod trajectory;
 
 use pyo3::prelude::*;
 
@@ -57,12 +64,12 @@ fn _tomp(m: &Bound<'_, PyModule>) -> PyResult<()> {
     m.add("__version__", env!("CARGO_PKG_VERSION"))?;
     m.add("PlanningError", py.get_type::<errors::PlanningError>())?;
     m.add_class::<robot::Robot>()?;
-    m.add_class::<robot::Payload>()?;
+    m.add_class::<payload::Payload>()?;
     m.add_class::<optimal::OptimalResult>()?;
     m.add_function(wrap_pyfunction!(optimal::optimal, m)?)?;
     m.add_class::<planner::Planner>()?;
-    m.add_class::<planner::PlanOutput>()?;
-    m.add_class::<planner::Trajectory>()?;
+    m.add_class::<plan_output::PlanOutput>()?;
+    m.add_class::<trajectory::Trajectory>()?;
     m.add_class::<dmp3::Dmp>()?;
     m.add_class::<dmp3::Primitive>()?;
     m.add_class::<dmp3::DecodedTrajectory>()?;

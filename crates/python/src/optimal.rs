@@ -3,7 +3,8 @@
 use crate::arrays::{Cached1, Cached2, StateArrays, shaped, vector_unchecked};
 use crate::convert::{overlay, settings_dict};
 use crate::errors::{catch, dyn_err, opt_err, panicked};
-use crate::robot::{Payload, Robot};
+use crate::payload::Payload;
+use crate::robot::Robot;
 use numpy::{PyArray1, PyArray2};
 use pyo3::exceptions::PyValueError;
 use pyo3::prelude::*;
