@@ -13,7 +13,8 @@ impl Planner {
     /// the samples `between`) as the plan of `input`: a sample or a state between the samples
     /// outside a joint limit (time scaling does not change the path, but the samples move) or an
     /// end state off the goal is the error; otherwise the samples go into `out`
-    /// ([`Planner::record`]).
+    /// ([`Planner::record`]). A learned plan comes here with the states between its samples
+    /// already inside the limits ([`Planner::time_scaling`] refuses them first).
     pub(crate) fn accept(
         &self,
         input: &PlanInput,

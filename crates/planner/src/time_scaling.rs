@@ -194,8 +194,9 @@ impl Planner {
     /// are held to its target as the samples are (a torque peak between two samples can be a
     /// few percent over them); `Prolong`'s goal is the allowed peak itself. Returns the factor,
     /// the full check with the peaks between the samples merged in, and the check between the
-    /// samples; still over after [`BETWEEN_RAISES`] raises is [`PlanError::Infeasible`], and a
-    /// state between the samples outside a joint limit is this check's error too.
+    /// samples; still over after [`BETWEEN_RAISES`] raises is [`PlanError::Infeasible`]. A
+    /// state between the samples outside a joint limit is refused here already, before the
+    /// acceptance checks the samples: a plan outside at both reports the state between them.
     fn raise_between(
         &self,
         s: &mut PlanScratch,
