@@ -75,9 +75,10 @@
 //!    If no \(s \le\) [`PlanSettings::max_time_scaling`] works, the plan is an error, never a bad
 //!    trajectory.
 //!
-//! **Input checks.** Wrong lengths, NaN, configurations outside the joint limits and payloads
-//! outside the trained range are typed errors ([`PlanError`]) naming the joint and value. Inputs
-//! outside the training box are warnings (or errors with
+//! **Input checks** ([`Planner::validate`], which every plan runs first). Wrong lengths, NaN,
+//! configurations outside the joint limits and payloads outside the trained range are typed
+//! errors ([`PlanError`]) naming the joint and value. Inputs outside the training box are
+//! warnings (or errors with
 //! [`PlanSettings::out_of_range_is_error`]). **Novelty** is
 //! \(\nu(x) = 1 - \max_a k(x, z_a)/s_f^2 \in [0, 1]\) over the inducing points \(z_a\) (0 on an
 //! inducing point, \(\to 1\) far from all; the SoR variance is bounded by \(s_f^2\) times a

@@ -70,7 +70,6 @@ impl Planner {
             }
             out.warnings.high_novelty = true;
         }
-
         Ok(())
     }
 
