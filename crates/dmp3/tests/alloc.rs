@@ -3,51 +3,14 @@
 //! correction. Allocations are counted per thread, so the test harness and concurrently running
 //! tests (which allocate on their own threads) cannot disturb a measurement.
 
-use std::alloc::{GlobalAlloc, Layout, System};
-use std::cell::Cell;
-
 use tomp_dmp3::profiles::{Profile, sample};
 use tomp_dmp3::{
     DecodeOptions, DecodeScratch, Decoder, Demo, Dmp, Primitive, SampleMut, Settings, Trajectory,
 };
-
-struct Counting;
-
-thread_local! {
-    /// Allocations made by this thread (const-initialised, no destructor: usable in the allocator).
-    static ALLOCS: Cell<usize> = const { Cell::new(0) };
-}
-
-fn count() {
-    // `try_with` fails only while the thread is being torn down; nothing is measured then.
-    let _ = ALLOCS.try_with(|c| c.set(c.get() + 1));
-}
-
-/// Allocations made by the calling thread so far.
-fn allocs() -> usize {
-    ALLOCS.with(|c| c.get())
-}
-
-// SAFETY: forwards every call to the system allocator unchanged; only counts.
-unsafe impl GlobalAlloc for Counting {
-    unsafe fn alloc(&self, layout: Layout) -> *mut u8 {
-        count();
-        // SAFETY: same contract as the caller's.
-        unsafe { System.alloc(layout) }
-    }
-    unsafe fn dealloc(&self, ptr: *mut u8, layout: Layout) {
-        // SAFETY: same contract as the caller's.
-        unsafe { System.dealloc(ptr, layout) }
-    }
-    unsafe fn realloc(&self, ptr: *mut u8, layout: Layout, new_size: usize) -> *mut u8 {
-        count();
-        // SAFETY: same contract as the caller's.
-        unsafe { System.realloc(ptr, layout, new_size) }
-    }
-}
+use tomp_test_support::{CountingAllocator, thread_allocations as allocs};
 
 #[global_allocator]
-static GLOBAL: Counting = Counting;
+static GLOBAL: CountingAllocator = CountingAllocator;
 
 /// A 6-joint jerk-limited motion of `duration` s, encoded with `dmp`.
 fn primitive(dmp: &Dmp, duration: f64, shift: f64) -> Primitive {

@@ -1,32 +1,12 @@
 //! Proves that the hot-path algorithms allocate nothing after `Data::new`, with a counting global
 //! allocator (this test binary only).
 
-use std::alloc::{GlobalAlloc, Layout, System};
-use std::sync::atomic::{AtomicUsize, Ordering};
-
 use nalgebra::Vector3;
 use tomp_dynamics::*;
-
-struct Counting;
-
-static ALLOCS: AtomicUsize = AtomicUsize::new(0);
-
-unsafe impl GlobalAlloc for Counting {
-    unsafe fn alloc(&self, layout: Layout) -> *mut u8 {
-        ALLOCS.fetch_add(1, Ordering::SeqCst);
-        unsafe { System.alloc(layout) }
-    }
-    unsafe fn dealloc(&self, ptr: *mut u8, layout: Layout) {
-        unsafe { System.dealloc(ptr, layout) }
-    }
-    unsafe fn realloc(&self, ptr: *mut u8, layout: Layout, new_size: usize) -> *mut u8 {
-        ALLOCS.fetch_add(1, Ordering::SeqCst);
-        unsafe { System.realloc(ptr, layout, new_size) }
-    }
-}
+use tomp_test_support::{CountingAllocator, allocations};
 
 #[global_allocator]
-static GLOBAL: Counting = Counting;
+static GLOBAL: CountingAllocator = CountingAllocator;
 
 const URDF: &str = r#"<robot name="three">
   <link name="base"/>
@@ -56,7 +36,7 @@ fn hot_paths_do_not_allocate() {
     let (q, qd, qdd) = ([0.1, 0.2, 0.3], [0.4, -0.5, 0.6], [1.0, 2.0, -3.0]);
     let mut out = [0.0; 3];
     let payload = Payload::point_mass(1.0, Vector3::new(0.0, 0.0, 0.1));
-    let before = ALLOCS.load(Ordering::SeqCst);
+    let before = allocations();
     let mut acc = 0.0;
     for _ in 0..3 {
         model.set_payload(&payload).unwrap();
@@ -73,7 +53,7 @@ fn hot_paths_do_not_allocate() {
         friction_torque(&model, &qd, &mut out);
         acc += kinetic_energy(&model, &mut data, &q, &qd) + potential_energy(&model, &mut data, &q);
     }
-    let after = ALLOCS.load(Ordering::SeqCst);
+    let after = allocations();
     assert!(acc.is_finite());
     assert_eq!(
         after - before,

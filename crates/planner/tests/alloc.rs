@@ -2,33 +2,10 @@
 
 mod common;
 
-use std::alloc::{GlobalAlloc, Layout, System};
-use std::sync::atomic::{AtomicBool, AtomicUsize, Ordering};
-
-struct Counting;
-static COUNT: AtomicUsize = AtomicUsize::new(0);
-static ACTIVE: AtomicBool = AtomicBool::new(false);
-
-unsafe impl GlobalAlloc for Counting {
-    unsafe fn alloc(&self, l: Layout) -> *mut u8 {
-        if ACTIVE.load(Ordering::Relaxed) {
-            COUNT.fetch_add(1, Ordering::Relaxed);
-        }
-        unsafe { System.alloc(l) }
-    }
-    unsafe fn dealloc(&self, p: *mut u8, l: Layout) {
-        unsafe { System.dealloc(p, l) }
-    }
-    unsafe fn realloc(&self, p: *mut u8, l: Layout, n: usize) -> *mut u8 {
-        if ACTIVE.load(Ordering::Relaxed) {
-            COUNT.fetch_add(1, Ordering::Relaxed);
-        }
-        unsafe { System.realloc(p, l, n) }
-    }
-}
+use tomp_test_support::CountingAllocator;
 
 #[global_allocator]
-static A: Counting = Counting;
+static A: CountingAllocator = CountingAllocator;
 
 #[test]
 fn plan_into_allocates_nothing_after_warm_up() {
@@ -46,14 +23,12 @@ fn plan_into_allocates_nothing_after_warm_up() {
         let mut s = p.scratch();
         let mut o = p.output();
         p.plan_into(&qs[0], &mut s, &mut o).unwrap();
-        COUNT.store(0, Ordering::SeqCst);
-        ACTIVE.store(true, Ordering::SeqCst);
+        tomp_test_support::start_window();
         for q in &qs {
             p.plan_into(q, &mut s, &mut o).unwrap();
             assert_eq!(o.source, tomp_planner::Source::Learned);
         }
-        ACTIVE.store(false, Ordering::SeqCst);
-        let n = COUNT.load(Ordering::SeqCst);
+        let n = tomp_test_support::stop_window();
         assert_eq!(n, 0, "{n} allocations in {} plans", qs.len());
     }
 }

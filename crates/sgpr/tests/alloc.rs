@@ -1,24 +1,10 @@
 //! The single-query prediction paths allocate nothing (counting global allocator).
 
-use std::alloc::{GlobalAlloc, Layout, System};
-use std::sync::atomic::{AtomicUsize, Ordering};
 use tomp_sgpr::*;
-
-struct Counting;
-static ALLOCS: AtomicUsize = AtomicUsize::new(0);
-
-unsafe impl GlobalAlloc for Counting {
-    unsafe fn alloc(&self, layout: Layout) -> *mut u8 {
-        ALLOCS.fetch_add(1, Ordering::SeqCst);
-        unsafe { System.alloc(layout) }
-    }
-    unsafe fn dealloc(&self, ptr: *mut u8, layout: Layout) {
-        unsafe { System.dealloc(ptr, layout) }
-    }
-}
+use tomp_test_support::{CountingAllocator, allocations};
 
 #[global_allocator]
-static GLOBAL: Counting = Counting;
+static GLOBAL: CountingAllocator = CountingAllocator;
 
 #[test]
 fn single_query_prediction_allocates_nothing() {
@@ -43,13 +29,13 @@ fn single_query_prediction_allocates_nothing() {
     let mut scratch = gp.scratch();
     let (mut mean, mut var) = (vec![0.0; p], vec![0.0; p]);
     let q = [0.3, 0.9, 1.4];
-    let before = ALLOCS.load(Ordering::SeqCst);
+    let before = allocations();
     for _ in 0..100 {
         gp.predict_mean_into(&q, &mut scratch, &mut mean).unwrap();
         gp.predict_into(&q, &mut scratch, &mut mean, &mut var)
             .unwrap();
     }
-    let after = ALLOCS.load(Ordering::SeqCst);
+    let after = allocations();
     assert_eq!(
         after - before,
         0,
