@@ -70,6 +70,8 @@ use thiserror::Error;
 
 mod common;
 mod dls;
+mod from_model;
+mod joint_map;
 mod opw;
 mod ur;
 

@@ -5,11 +5,11 @@ use std::f64::consts::PI;
 use nalgebra::{Isometry3, Matrix3, Rotation3, Translation3, UnitQuaternion, Vector3};
 
 use super::IkError;
-use super::common::{
-    AnalyticSolution, AnalyticSolutions, ZeroPose, check_finite, closest_equivalent,
-    joints_from_angles, validate_limits, validate_signs, within, wrap, zero_pose,
+use super::common::{AnalyticSolution, AnalyticSolutions, check_finite, wrap};
+use super::joint_map::{
+    angles_from_joints, closest_equivalent, joints_from_angles, validate_limits, validate_signs,
+    within,
 };
-use crate::{Data, Model, tool_pose};
 
 /// One OPW solution (the solution type shared with the UR solver).
 pub type OpwSolution = AnalyticSolution;
@@ -145,13 +145,13 @@ impl Configuration {
 }
 
 #[inline]
-fn rot_z(t: f64) -> Matrix3<f64> {
+pub(super) fn rot_z(t: f64) -> Matrix3<f64> {
     let (s, c) = t.sin_cos();
     Matrix3::new(c, -s, 0.0, s, c, 0.0, 0.0, 0.0, 1.0)
 }
 
 #[inline]
-fn rot_y(t: f64) -> Matrix3<f64> {
+pub(super) fn rot_y(t: f64) -> Matrix3<f64> {
     let (s, c) = t.sin_cos();
     Matrix3::new(c, 0.0, s, 0.0, 1.0, 0.0, -s, 0.0, c)
 }
@@ -250,204 +250,10 @@ impl OpwParameters {
         validate_limits(&self.lower, &self.upper)
     }
 
-    /// Extracts the OPW parameters from a 6-joint model and verifies them (tolerance `1e-9`, see
-    /// [`from_model_with_tolerance`](Self::from_model_with_tolerance)).
-    pub fn from_model(model: &Model) -> Result<Self, IkError> {
-        Self::from_model_with_tolerance(model, 1e-9)
-    }
-
-    /// Extracts the OPW parameters from the model's zero-pose geometry and verifies them.
-    ///
-    /// Reads the joint axes (angular Jacobian columns) and a point on each axis (from the linear columns) at
-    /// `q = 0`, and requires, with angles within `tol` rad and distances within `tol` times the arm's size:
-    /// axis 1 along the base z axis through the base origin; axes 2 and 3 parallel and perpendicular to
-    /// axis 1; axis 4 perpendicular to axis 3; axes 4, 5, 6 meeting in one point (spherical wrist) with
-    /// axis 6 parallel to axis 4 at `q = 0` (straight wrist); the tool frame origin on axis 6. Any other
-    /// zero pose (upper arm or forearm tilted, axis 5 turned about axis 4), axis senses and base rotation
-    /// are absorbed into `offsets`, `signs`, `base_yaw` and `tool_rotation`; the OPW frame is chosen so
-    /// that the zero pose has the wrist centre in front of axis 1 (shoulder [`Shoulder::Front`]). Finally [`forward`](Self::forward)
-    /// must reproduce the model's tool pose at a set of fixed joint vectors.
-    pub fn from_model_with_tolerance(model: &Model, tol: f64) -> Result<Self, IkError> {
-        if !(tol.is_finite() && tol > 0.0) {
-            return Err(IkError::InvalidParameter {
-                name: "tol",
-                value: tol,
-                reason: "must be finite and > 0",
-            });
-        }
-        let ZeroPose { w, p, tool, size } = zero_pose(model)?;
-        let t = tool.translation.vector;
-        let len_tol = tol * size;
-        let fail = |what: &'static str, deviation: f64| IkError::NotOrthoParallel {
-            what,
-            deviation,
-            tolerance: tol,
-        };
-        let ez = Vector3::z();
-
-        let dev = w[0].cross(&ez).norm();
-        if dev > tol {
-            return Err(fail("axis 1 is not parallel to the base z axis", dev));
-        }
-        let s1 = w[0].z.signum();
-        let dev = p[0].xy().norm();
-        if dev > len_tol {
-            return Err(fail(
-                "axis 1 does not pass through the base frame origin",
-                dev / size,
-            ));
-        }
-        let dev = w[1].dot(&ez).abs();
-        if dev > tol {
-            return Err(fail("axis 2 is not perpendicular to axis 1", dev));
-        }
-        let dev = w[2].cross(&w[1]).norm();
-        if dev > tol {
-            return Err(fail("axis 3 is not parallel to axis 2", dev));
-        }
-        let dev = w[3].dot(&w[2]).abs();
-        if dev > tol {
-            return Err(fail("axis 4 is not perpendicular to axis 3", dev));
-        }
-        let dev = w[4].dot(&w[3]).abs();
-        if dev > tol {
-            return Err(fail("axis 5 is not perpendicular to axis 4", dev));
-        }
-        let dev = w[5].cross(&w[3]).norm();
-        if dev > tol {
-            return Err(fail(
-                "axis 6 is not parallel to axis 4 at q = 0 (the zero pose needs a straight wrist)",
-                dev,
-            ));
-        }
-        // wrist centre: the point of axis 4 nearest to axis 5 (the axes are perpendicular)
-        let n45 = w[3].cross(&w[4]);
-        let sep = (p[4] - p[3]).dot(&n45).abs();
-        if sep > len_tol {
-            return Err(fail(
-                "axes 4 and 5 do not intersect (no spherical wrist)",
-                sep / size,
-            ));
-        }
-        let c_w = p[3] + w[3] * (p[4] - p[3]).dot(&w[3]);
-        let off6 = (c_w - p[5]).cross(&w[5]).norm();
-        if off6 > len_tol {
-            return Err(fail(
-                "axis 6 does not pass through the wrist centre (no spherical wrist)",
-                off6 / size,
-            ));
-        }
-        let off_t = (t - c_w).cross(&w[5]).norm();
-        if off_t > len_tol {
-            return Err(fail("the tool frame origin is not on axis 6", off_t / size));
-        }
-
-        // OPW base frame: z along the base z axis, y along ±axis 2, the sign chosen so that x points from
-        // axis 1 towards the wrist centre at q = 0 (the zero pose then counts as shoulder `Front`).
-        let mut y_hat = Vector3::new(w[1].x, w[1].y, 0.0).normalize();
-        let mut s2 = 1.0;
-        if y_hat.cross(&ez).dot(&c_w) < 0.0 {
-            y_hat = -y_hat;
-            s2 = -1.0;
-        }
-        let x_hat = y_hat.cross(&ez);
-        let base_yaw = x_hat.y.atan2(x_hat.x);
-        let to_opw = rot_z(-base_yaw);
-        let p: Vec<Vector3<f64>> = p.iter().map(|x| to_opw * x).collect();
-        let w: Vec<Vector3<f64>> = w.iter().map(|x| to_opw * x).collect();
-        let c_w = to_opw * c_w;
-        let t = to_opw * t;
-        let ey = Vector3::y();
-
-        let a1 = p[1].x;
-        let c1 = p[1].z;
-        let (ux, uz) = (p[2].x - p[1].x, p[2].z - p[1].z);
-        let c2 = ux.hypot(uz);
-        if c2 <= len_tol {
-            return Err(fail("axes 2 and 3 coincide (no upper arm)", c2 / size));
-        }
-        let th2_0 = ux.atan2(uz);
-        let s3 = w[2].dot(&ey).signum();
-        // forearm direction d (along axis 4, from axis 3 towards the wrist centre)
-        let (vx, vz) = (c_w.x - p[2].x, c_w.z - p[2].z);
-        let mut d = Vector3::new(w[3].x, 0.0, w[3].z).normalize();
-        if d.x * vx + d.z * vz < 0.0 {
-            d = -d;
-        }
-        let phi = d.x.atan2(d.z);
-        let c3 = d.x * vx + d.z * vz;
-        let a2 = vx * phi.cos() - vz * phi.sin();
-        let b = c_w.y;
-        let th3_0 = phi - th2_0;
-        let s4 = w[3].dot(&d).signum();
-        let s5 = if w[4].dot(&ey) >= 0.0 { 1.0 } else { -1.0 };
-        let e5 = w[4] * s5;
-        let th4_0 = ey.cross(&e5).dot(&d).atan2(ey.dot(&e5));
-        let s6 = w[5].dot(&d).signum();
-        let c4 = (t - c_w).dot(&d);
-
-        let signs = [s1, s2, s3, s4, s5, s6];
-        let offsets = [
-            0.0,
-            wrap(-s2 * th2_0),
-            wrap(-s3 * th3_0),
-            wrap(-s4 * th4_0),
-            0.0,
-            0.0,
-        ];
-        let r_end_0 = rot_y(phi) * rot_z(th4_0);
-        let r_tool = to_opw * tool.rotation.to_rotation_matrix().into_inner();
-        let tool_rotation = Rotation3::from_matrix(&(r_end_0.transpose() * r_tool));
-        let mut lower = [0.0; 6];
-        let mut upper = [0.0; 6];
-        lower.copy_from_slice(&model.lower);
-        upper.copy_from_slice(&model.upper);
-        let params = OpwParameters {
-            a1,
-            a2,
-            b,
-            c1,
-            c2,
-            c3,
-            c4,
-            offsets,
-            signs,
-            base_yaw,
-            tool_rotation,
-            lower,
-            upper,
-        };
-        params.validate()?;
-
-        // Verify against the model's own forward kinematics at fixed, well-spread joint vectors.
-        let mut data = Data::new(model);
-        for k in 0..12 {
-            let mut q = [0.0; 6];
-            for (i, qi) in q.iter_mut().enumerate() {
-                // deterministic spread over roughly (−2.5, 2.5) rad
-                *qi = 2.5 * ((1.7 + 0.9 * k as f64 + 2.3 * i as f64 + 0.37 * (k * i) as f64).sin());
-            }
-            let model_pose = tool_pose(model, &mut data, &q);
-            let opw_pose = params.forward(&q);
-            let position_error =
-                (model_pose.translation.vector - opw_pose.translation.vector).norm();
-            let orientation_error = model_pose.rotation.angle_to(&opw_pose.rotation);
-            if position_error > len_tol || orientation_error > tol {
-                return Err(IkError::VerificationFailed {
-                    solver: "OPW",
-                    q,
-                    position_error,
-                    orientation_error,
-                });
-            }
-        }
-        Ok(params)
-    }
-
     /// OPW joint angles `θ = s (q − o)` of model joint positions `q`.
     #[inline]
     pub fn to_opw(&self, q: &[f64; 6]) -> [f64; 6] {
-        std::array::from_fn(|i| self.signs[i] * (q[i] - self.offsets[i]))
+        angles_from_joints(q, &self.offsets, &self.signs)
     }
 
     /// Model joint positions `q = o + s θ` of OPW angles, each as the representation nearest to the middle

@@ -62,12 +62,12 @@ use std::f64::consts::FRAC_PI_2;
 
 use nalgebra::{Isometry3, Matrix3, Rotation3, Translation3, UnitQuaternion, Vector3};
 
-use super::common::{
-    AnalyticSolution, AnalyticSolutions, ZeroPose, check_finite, closest_equivalent,
-    joints_from_angles, validate_limits, validate_signs, within, wrap, zero_pose,
+use super::common::{AnalyticSolution, AnalyticSolutions, check_finite};
+use super::joint_map::{
+    angles_from_joints, closest_equivalent, joints_from_angles, validate_limits, validate_signs,
+    within,
 };
 use super::{Configuration, Elbow, IkError, Shoulder, Wrist};
-use crate::{Data, Model, tool_pose};
 
 /// Below this `|sin θ5|` the wrist is treated as exactly singular (θ6 set from `q6 = 0`).
 const WRIST_SINGULAR: f64 = 1e-12;
@@ -119,24 +119,6 @@ fn dh(theta: f64, d: f64, a: f64, alpha: f64) -> (Matrix3<f64>, Vector3<f64>) {
     let (sa, ca) = alpha.sin_cos();
     let r = Matrix3::new(ct, -st * ca, st * sa, st, ct * ca, -ct * sa, 0.0, sa, ca);
     (r, Vector3::new(a * ct, a * st, d))
-}
-
-/// Angle that turns unit vector `a` into `b` about unit axis `k` (both perpendicular to `k`).
-fn angle_about(a: &Vector3<f64>, b: &Vector3<f64>, k: &Vector3<f64>) -> f64 {
-    a.cross(b).dot(k).atan2(a.dot(b))
-}
-
-/// Closest point on line `p + s u` to line `q + t v` (unit directions, not parallel).
-fn closest_on_first(
-    p: &Vector3<f64>,
-    u: &Vector3<f64>,
-    q: &Vector3<f64>,
-    v: &Vector3<f64>,
-) -> Vector3<f64> {
-    let d = q - p;
-    let b = u.dot(v);
-    let s = (d.dot(u) - b * d.dot(v)) / (1.0 - b * b);
-    p + u * s
 }
 
 /// One branch: DH angles, plus the first singularity found within tolerance.
@@ -239,188 +221,10 @@ impl UrParameters {
         validate_limits(&self.lower, &self.upper)
     }
 
-    /// Extracts the UR parameters from a 6-joint model and verifies them (tolerance `1e-9`, see
-    /// [`from_model_with_tolerance`](Self::from_model_with_tolerance)).
-    pub fn from_model(model: &Model) -> Result<Self, IkError> {
-        Self::from_model_with_tolerance(model, 1e-9)
-    }
-
-    /// Extracts the UR parameters from the model's zero-pose geometry and verifies them.
-    ///
-    /// Reads the joint axes at `q = 0` and requires, with angles within `tol` rad and distances within
-    /// `tol` times the arm's size: axis 2 perpendicular to axis 1 and meeting it; axes 3 and 4 parallel
-    /// to axis 2; axis 5 perpendicular to axis 4 and meeting it; axis 6 perpendicular to axis 5 and
-    /// meeting it. Anything else ([`IkError::NotUrShaped`]) is not a UR arm. Axis 1 need not be vertical
-    /// nor pass through the base origin: the DH base frame `B` sits on axis 1 nearest to the base origin,
-    /// with `z` along axis 1 (the sense with a non-negative base z component) and `x` along the arm
-    /// plane at `q = 0`. Axis senses, the zero pose and the tool frame go into `signs`, `offsets`,
-    /// `base` and `tool`; `a2, a3 > 0`. The sense of axis 2 is chosen so that the zero pose has the
-    /// shoulder [`Shoulder::Front`] (when the zero pose leans neither way, e.g. an upright arm, the
-    /// URDF's sense is kept). Finally [`forward`](Self::forward) must reproduce the model's tool pose
-    /// at a set of fixed joint vectors ([`IkError::VerificationFailed`] otherwise).
-    pub fn from_model_with_tolerance(model: &Model, tol: f64) -> Result<Self, IkError> {
-        if !(tol.is_finite() && tol > 0.0) {
-            return Err(IkError::InvalidParameter {
-                name: "tol",
-                value: tol,
-                reason: "must be finite and > 0",
-            });
-        }
-        let ZeroPose { w, p, tool, size } = zero_pose(model)?;
-        let len_tol = tol * size;
-        let fail = |what: &'static str, deviation: f64| IkError::NotUrShaped {
-            what,
-            deviation,
-            tolerance: tol,
-        };
-        let meet = |i: usize, j: usize| {
-            let n = w[i].cross(&w[j]);
-            (p[j] - p[i]).dot(&n).abs() / n.norm().max(f64::MIN_POSITIVE)
-        };
-        let s1 = if w[0].z < -tol { -1.0 } else { 1.0 };
-        let z0 = w[0] * s1;
-        let dev = w[1].dot(&z0).abs();
-        if dev > tol {
-            return Err(fail("axis 2 is not perpendicular to axis 1", dev));
-        }
-        let sep = meet(0, 1);
-        if sep > len_tol {
-            return Err(fail(
-                "axes 1 and 2 do not meet (a shoulder offset a1 is not UR-shaped)",
-                sep / size,
-            ));
-        }
-        for (k, what) in [
-            (2, "axis 3 is not parallel to axis 2"),
-            (3, "axis 4 is not parallel to axis 2"),
-        ] {
-            let dev = w[k].cross(&w[1]).norm();
-            if dev > tol {
-                return Err(fail(what, dev));
-            }
-        }
-        let dev = w[4].dot(&w[3]).abs();
-        if dev > tol {
-            return Err(fail("axis 5 is not perpendicular to axis 4", dev));
-        }
-        let sep = meet(3, 4);
-        if sep > len_tol {
-            return Err(fail("axes 4 and 5 do not meet", sep / size));
-        }
-        let dev = w[5].dot(&w[4]).abs();
-        if dev > tol {
-            return Err(fail("axis 6 is not perpendicular to axis 5", dev));
-        }
-        let sep = meet(4, 5);
-        if sep > len_tol {
-            return Err(fail("axes 5 and 6 do not meet", sep / size));
-        }
-
-        let o1 = closest_on_first(&p[0], &z0, &p[1], &w[1]);
-        let o4 = closest_on_first(&p[3], &w[3], &p[4], &w[4]);
-        let o5 = closest_on_first(&p[4], &w[4], &p[5], &w[5]);
-        // sense of axis 2: the zero pose leans towards +x1 = z0 × z1 (shoulder Front)
-        let lean = (o5 - o1).dot(&z0.cross(&w[1]));
-        let s2 = if lean < -len_tol { -1.0 } else { 1.0 };
-        let z1 = w[1] * s2;
-        let s3 = w[2].dot(&z1).signum();
-        let s4 = w[3].dot(&z1).signum();
-        let x1 = z0.cross(&z1).normalize();
-        let y0 = z0.cross(&x1);
-        let o0 = p[0] - z0 * p[0].dot(&z0);
-        let base = Isometry3::from_parts(
-            Translation3::from(o0),
-            UnitQuaternion::from_rotation_matrix(&Rotation3::from_matrix(&Matrix3::from_columns(
-                &[x1, y0, z0],
-            ))),
-        );
-        let d1 = (o1 - o0).dot(&z0);
-        let d4 = (o4 - o1).dot(&z1);
-        let o3 = o4 - z1 * d4;
-        let o2 = p[2] - z1 * (p[2] - o1).dot(&z1);
-        let u = o2 - o1;
-        let a2 = u.norm();
-        if a2 <= len_tol {
-            return Err(fail("axes 2 and 3 coincide (no upper arm)", a2 / size));
-        }
-        let x2 = u / a2;
-        let v = o3 - o2;
-        let a3 = v.norm();
-        if a3 <= len_tol {
-            return Err(fail("axes 3 and 4 coincide (no forearm)", a3 / size));
-        }
-        let x3 = v / a3;
-        let z4 = w[4];
-        let x4 = z1.cross(&z4).normalize();
-        let d5 = (o5 - o4).dot(&z4);
-        let z5 = w[5];
-        let x5 = z5.cross(&z4).normalize();
-        let t = tool.translation.vector;
-        let d6 = (t - o5).dot(&z5);
-        let o6 = o5 + z5 * d6;
-        let r6 = Matrix3::from_columns(&[x5, z5.cross(&x5), z5]);
-        let r_tool = r6.transpose() * tool.rotation.to_rotation_matrix().into_inner();
-        let tool_frame = Isometry3::from_parts(
-            Translation3::from(r6.transpose() * (t - o6)),
-            UnitQuaternion::from_rotation_matrix(&Rotation3::from_matrix(&r_tool)),
-        );
-        let theta0 = [
-            0.0,
-            angle_about(&x1, &x2, &z1),
-            angle_about(&x2, &x3, &z1),
-            angle_about(&x3, &x4, &z1),
-            angle_about(&x4, &x5, &z4),
-            0.0,
-        ];
-        let signs = [s1, s2, s3, s4, 1.0, 1.0];
-        let offsets: [f64; 6] = std::array::from_fn(|i| wrap(-signs[i] * theta0[i]));
-        let mut lower = [0.0; 6];
-        let mut upper = [0.0; 6];
-        lower.copy_from_slice(&model.lower);
-        upper.copy_from_slice(&model.upper);
-        let params = UrParameters {
-            d1,
-            a2,
-            a3,
-            d4,
-            d5,
-            d6,
-            offsets,
-            signs,
-            base,
-            tool: tool_frame,
-            lower,
-            upper,
-        };
-        params.validate()?;
-
-        let mut data = Data::new(model);
-        for k in 0..12 {
-            let mut q = [0.0; 6];
-            for (i, qi) in q.iter_mut().enumerate() {
-                *qi = 2.5 * ((1.7 + 0.9 * k as f64 + 2.3 * i as f64 + 0.37 * (k * i) as f64).sin());
-            }
-            let model_pose = tool_pose(model, &mut data, &q);
-            let ur_pose = params.forward(&q);
-            let position_error =
-                (model_pose.translation.vector - ur_pose.translation.vector).norm();
-            let orientation_error = model_pose.rotation.angle_to(&ur_pose.rotation);
-            if position_error > len_tol || orientation_error > tol {
-                return Err(IkError::VerificationFailed {
-                    solver: "UR",
-                    q,
-                    position_error,
-                    orientation_error,
-                });
-            }
-        }
-        Ok(params)
-    }
-
     /// DH joint angles `θ = s (q − o)` of model joint positions `q`.
     #[inline]
     pub fn to_dh(&self, q: &[f64; 6]) -> [f64; 6] {
-        std::array::from_fn(|i| self.signs[i] * (q[i] - self.offsets[i]))
+        angles_from_joints(q, &self.offsets, &self.signs)
     }
 
     /// Model joint positions `q = o + s θ` of DH angles, each as the representation nearest to the
@@ -757,6 +561,7 @@ pub fn ur_inverse_with(
 
 #[cfg(test)]
 mod tests {
+    use super::super::common::wrap;
     use super::*;
     use rand::{Rng, SeedableRng};
     use rand_chacha::ChaCha8Rng;
