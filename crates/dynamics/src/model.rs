@@ -53,7 +53,7 @@ pub(crate) struct Body {
     pub pos: V3,
     /// A revolute joint whose fixed rotation `rot` is exactly the identity and whose axis is a
     /// coordinate axis (`X`, `Y`, `Z` or their negatives): its joint rotation is a plane rotation
-    /// (see `batch::Frame`). `None` otherwise.
+    /// (see `batch::lanes::Frame`). `None` otherwise.
     pub plane_axis: Option<AxisKind>,
 }
 
