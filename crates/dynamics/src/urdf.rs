@@ -147,68 +147,164 @@ pub(crate) fn build(xml: &str, spec: &ChainSpec) -> Result<Model, DynamicsError>
     let robot = urdf_rs::read_from_string(xml).map_err(|e| DynamicsError::Urdf {
         message: e.to_string(),
     })?;
-
-    let link_index: HashMap<&str, usize> = robot
-        .links
-        .iter()
-        .enumerate()
-        .map(|(i, l)| (l.name.as_str(), i))
-        .collect();
-    let nl = robot.links.len();
-    let mut parent_joint: Vec<Option<usize>> = vec![None; nl];
-    let mut child_joints: Vec<Vec<usize>> = vec![Vec::new(); nl];
-    for (ji, j) in robot.joints.iter().enumerate() {
-        let p =
-            *link_index
-                .get(j.parent.link.as_str())
-                .ok_or_else(|| DynamicsError::UnknownLink {
-                    link: j.parent.link.clone(),
-                    referenced_by: format!("joint `{}` (parent)", j.name),
-                })?;
-        let c =
-            *link_index
-                .get(j.child.link.as_str())
-                .ok_or_else(|| DynamicsError::UnknownLink {
-                    link: j.child.link.clone(),
-                    referenced_by: format!("joint `{}` (child)", j.name),
-                })?;
-        if let Some(prev) = parent_joint[c] {
-            return Err(DynamicsError::Loop {
-                link: j.child.link.clone(),
-                joints: vec![robot.joints[prev].name.clone(), j.name.clone()],
-            });
-        }
-        parent_joint[c] = Some(ji);
-        child_joints[p].push(ji);
-    }
-    // Every link must be reachable from a root; otherwise the joints form a cycle.
-    let roots: Vec<usize> = (0..nl).filter(|&l| parent_joint[l].is_none()).collect();
-    let mut seen = vec![false; nl];
-    let mut stack = roots.clone();
-    while let Some(l) = stack.pop() {
-        seen[l] = true;
-        for &j in &child_joints[l] {
-            let c = link_index[robot.joints[j].child.link.as_str()];
-            stack.push(c);
-        }
-    }
-    if let Some(l) = (0..nl).find(|&l| !seen[l]) {
-        // walk up until a link repeats to report the cycle
-        let mut joints = Vec::new();
-        let mut cur = l;
-        let mut visited = HashSet::new();
-        while visited.insert(cur) {
-            let j = parent_joint[cur].expect("unreachable link has a parent");
-            joints.push(robot.joints[j].name.clone());
-            cur = link_index[robot.joints[j].parent.link.as_str()];
-        }
-        return Err(DynamicsError::Loop {
-            link: robot.links[cur].name.clone(),
-            joints,
+    let tree = LinkTree::of(&robot)?;
+    let ends = chain_ends(&robot, &tree, spec)?;
+    let chain = chain_bodies(&robot, &ends.path, &extras)?;
+    let nv = chain.bodies.len();
+    if nv == 0 {
+        return Err(DynamicsError::NoActuatedJoints {
+            base: ends.base_name,
+            tip: ends.tip_name,
         });
     }
-    let child_of = |j: usize| link_index[robot.joints[j].child.link.as_str()];
+    check_inertials(&robot, &extras)?;
+    let inertias = lump_inertias(&robot, &tree, ends.base, &chain, &extras)?;
+    let Chain {
+        bodies,
+        joint_names,
+        link_names,
+        kinds,
+        lower,
+        upper,
+        vel,
+        eff,
+        visc,
+        coul,
+        arm,
+        tool: (tool_rot, tool_pos),
+        ..
+    } = chain;
+    let last_inertia = inertias[nv - 1];
+    Ok(Model {
+        name: robot.name.clone(),
+        nq: nv,
+        nv,
+        joint_names,
+        link_names,
+        base_link: ends.base_name,
+        tip_link: ends.tip_name,
+        joint_kinds: kinds,
+        lower,
+        upper,
+        velocity_limit: vel,
+        effort_limit: eff,
+        viscous: visc,
+        coulomb: coul,
+        armature: arm,
+        friction: Friction::default(),
+        bodies,
+        inertias,
+        last_inertia,
+        tool_rot,
+        tool_pos,
+        payload: Payload::default(),
+        gravity: V3::new(0.0, 0.0, -9.81),
+    })
+}
 
+/// The links and joints of a URDF as a tree (checked: every joint names known links, no link has two
+/// parents, no cycle).
+struct LinkTree<'a> {
+    /// Link index by name.
+    link_index: HashMap<&'a str, usize>,
+    /// Per link, the joint whose child it is.
+    parent_joint: Vec<Option<usize>>,
+    /// Per link, the joints whose parent it is.
+    child_joints: Vec<Vec<usize>>,
+    /// The links without a parent joint.
+    roots: Vec<usize>,
+}
+
+impl<'a> LinkTree<'a> {
+    fn of(robot: &'a urdf_rs::Robot) -> Result<Self, DynamicsError> {
+        let link_index: HashMap<&str, usize> = robot
+            .links
+            .iter()
+            .enumerate()
+            .map(|(i, l)| (l.name.as_str(), i))
+            .collect();
+        let nl = robot.links.len();
+        let mut parent_joint: Vec<Option<usize>> = vec![None; nl];
+        let mut child_joints: Vec<Vec<usize>> = vec![Vec::new(); nl];
+        for (ji, j) in robot.joints.iter().enumerate() {
+            let p = *link_index.get(j.parent.link.as_str()).ok_or_else(|| {
+                DynamicsError::UnknownLink {
+                    link: j.parent.link.clone(),
+                    referenced_by: format!("joint `{}` (parent)", j.name),
+                }
+            })?;
+            let c = *link_index.get(j.child.link.as_str()).ok_or_else(|| {
+                DynamicsError::UnknownLink {
+                    link: j.child.link.clone(),
+                    referenced_by: format!("joint `{}` (child)", j.name),
+                }
+            })?;
+            if let Some(prev) = parent_joint[c] {
+                return Err(DynamicsError::Loop {
+                    link: j.child.link.clone(),
+                    joints: vec![robot.joints[prev].name.clone(), j.name.clone()],
+                });
+            }
+            parent_joint[c] = Some(ji);
+            child_joints[p].push(ji);
+        }
+        // Every link must be reachable from a root; otherwise the joints form a cycle.
+        let roots: Vec<usize> = (0..nl).filter(|&l| parent_joint[l].is_none()).collect();
+        let mut seen = vec![false; nl];
+        let mut stack = roots.clone();
+        while let Some(l) = stack.pop() {
+            seen[l] = true;
+            for &j in &child_joints[l] {
+                let c = link_index[robot.joints[j].child.link.as_str()];
+                stack.push(c);
+            }
+        }
+        if let Some(l) = (0..nl).find(|&l| !seen[l]) {
+            // walk up until a link repeats to report the cycle
+            let mut joints = Vec::new();
+            let mut cur = l;
+            let mut visited = HashSet::new();
+            while visited.insert(cur) {
+                let j = parent_joint[cur].expect("unreachable link has a parent");
+                joints.push(robot.joints[j].name.clone());
+                cur = link_index[robot.joints[j].parent.link.as_str()];
+            }
+            return Err(DynamicsError::Loop {
+                link: robot.links[cur].name.clone(),
+                joints,
+            });
+        }
+        Ok(LinkTree {
+            link_index,
+            parent_joint,
+            child_joints,
+            roots,
+        })
+    }
+}
+
+/// The ends of the chain and the joints between them.
+struct ChainEnds {
+    base: usize,
+    base_name: String,
+    tip_name: String,
+    /// The joints from base to tip.
+    path: Vec<usize>,
+}
+
+/// The base and tip links the specification names (or the defaults) and the path between them.
+fn chain_ends(
+    robot: &urdf_rs::Robot,
+    tree: &LinkTree,
+    spec: &ChainSpec,
+) -> Result<ChainEnds, DynamicsError> {
+    let LinkTree {
+        link_index,
+        parent_joint,
+        child_joints,
+        roots,
+    } = tree;
+    let child_of = |j: usize| link_index[robot.joints[j].child.link.as_str()];
     let base = match &spec.base {
         Some(b) => *link_index
             .get(b.as_str())
@@ -247,15 +343,46 @@ pub(crate) fn build(xml: &str, spec: &ChainSpec) -> Result<Model, DynamicsError>
                 link: t.clone(),
                 referenced_by: "the chain specification (tip)".into(),
             })?,
-        None => default_tip(&robot, base, &child_joints, &child_of, &path_to)?,
+        None => default_tip(robot, base, child_joints, &child_of, &path_to)?,
     };
     let tip_name = robot.links[tip].name.clone();
     let path = path_to(tip).ok_or_else(|| DynamicsError::NotDescendant {
         base: base_name.clone(),
         tip: tip_name.clone(),
     })?;
+    Ok(ChainEnds {
+        base,
+        base_name,
+        tip_name,
+        path,
+    })
+}
 
-    // Chain bodies.
+/// The actuated joints of the chain with their limits and friction, and the tool frame.
+struct Chain {
+    bodies: Vec<Body>,
+    joint_names: Vec<String>,
+    link_names: Vec<String>,
+    kinds: Vec<JointKind>,
+    lower: Vec<f64>,
+    upper: Vec<f64>,
+    vel: Vec<f64>,
+    eff: Vec<f64>,
+    visc: Vec<f64>,
+    coul: Vec<f64>,
+    arm: Vec<f64>,
+    /// Body index of each actuated joint on the chain, by joint index.
+    chain_joint_body: HashMap<usize, usize>,
+    /// Pose of the tip in the last body's frame (the fixed joints after the last actuated one).
+    tool: (M3, V3),
+}
+
+/// The bodies along `path`: fixed joints are merged into the next actuated one.
+fn chain_bodies(
+    robot: &urdf_rs::Robot,
+    path: &[usize],
+    extras: &Extras,
+) -> Result<Chain, DynamicsError> {
     let mut bodies = Vec::new();
     let mut joint_names = Vec::new();
     let mut link_names = Vec::new();
@@ -264,7 +391,7 @@ pub(crate) fn build(xml: &str, spec: &ChainSpec) -> Result<Model, DynamicsError>
         (vec![], vec![], vec![], vec![], vec![], vec![], vec![]);
     let mut acc = (M3::identity(), V3::zeros());
     let mut chain_joint_body: HashMap<usize, usize> = HashMap::new();
-    for &ji in &path {
+    for &ji in path {
         let j = &robot.joints[ji];
         let origin = pose(&j.origin);
         match j.joint_type {
@@ -334,16 +461,25 @@ pub(crate) fn build(xml: &str, spec: &ChainSpec) -> Result<Model, DynamicsError>
             }
         }
     }
-    let nv = bodies.len();
-    if nv == 0 {
-        return Err(DynamicsError::NoActuatedJoints {
-            base: base_name,
-            tip: tip_name,
-        });
-    }
-    let (tool_rot, tool_pos) = acc;
+    Ok(Chain {
+        bodies,
+        joint_names,
+        link_names,
+        kinds,
+        lower,
+        upper,
+        vel,
+        eff,
+        visc,
+        coul,
+        arm,
+        chain_joint_body,
+        tool: acc,
+    })
+}
 
-    // Validate every inertial in the file.
+/// Validates every inertial in the file.
+fn check_inertials(robot: &urdf_rs::Robot, extras: &Extras) -> Result<(), DynamicsError> {
     for l in &robot.links {
         let m = l.inertial.mass.value;
         if !m.is_finite() || m < 0.0 {
@@ -357,6 +493,19 @@ pub(crate) fn build(xml: &str, spec: &ChainSpec) -> Result<Model, DynamicsError>
         }
     }
 
+    Ok(())
+}
+
+/// The inertia of each body of the chain.
+fn lump_inertias(
+    robot: &urdf_rs::Robot,
+    tree: &LinkTree,
+    base: usize,
+    chain: &Chain,
+    extras: &Extras,
+) -> Result<Vec<SpatialInertia>, DynamicsError> {
+    let nv = chain.bodies.len();
+    let child_of = |j: usize| tree.link_index[robot.joints[j].child.link.as_str()];
     // Lump every link below base into the body it is rigidly attached to (off-chain movable joints are
     // locked at q = 0); links attached to the base before the first actuated joint belong to the ground.
     let mut inertias = vec![SpatialInertia::ZERO; nv];
@@ -376,48 +525,21 @@ pub(crate) fn build(xml: &str, spec: &ChainSpec) -> Result<Model, DynamicsError>
                 .transformed(&t.0, &t.1);
             inertias[b] = inertias[b].add(&si);
         }
-        for &ji in &child_joints[l] {
+        for &ji in &tree.child_joints[l] {
             let c = child_of(ji);
-            match chain_joint_body.get(&ji) {
+            match chain.chain_joint_body.get(&ji) {
                 Some(&b) => stack.push((c, Some(b), (M3::identity(), V3::zeros()))),
                 None => stack.push((c, owner, compose(&t, &pose(&robot.joints[ji].origin)))),
             }
         }
     }
-    for b in 0..nv {
-        if !has_inertial[b] {
-            return Err(DynamicsError::MissingInertia {
-                joint: joint_names[b].clone(),
-                link: link_names[b].clone(),
-            });
-        }
+    if let Some(b) = (0..nv).find(|&b| !has_inertial[b]) {
+        return Err(DynamicsError::MissingInertia {
+            joint: chain.joint_names[b].clone(),
+            link: chain.link_names[b].clone(),
+        });
     }
-    let last_inertia = inertias[nv - 1];
-    Ok(Model {
-        name: robot.name.clone(),
-        nq: nv,
-        nv,
-        joint_names,
-        link_names,
-        base_link: base_name,
-        tip_link: tip_name,
-        joint_kinds: kinds,
-        lower,
-        upper,
-        velocity_limit: vel,
-        effort_limit: eff,
-        viscous: visc,
-        coulomb: coul,
-        armature: arm,
-        friction: Friction::default(),
-        bodies,
-        inertias,
-        last_inertia,
-        tool_rot,
-        tool_pos,
-        payload: Payload::default(),
-        gravity: V3::new(0.0, 0.0, -9.81),
-    })
+    Ok(inertias)
 }
 
 fn inertia_matrix(i: &urdf_rs::Inertia) -> M3 {
