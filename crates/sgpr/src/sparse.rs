@@ -342,6 +342,34 @@ fn accumulate(
     }
 }
 
+/// The packed factors that predictive variances need (`None` unless `settings.keep_variance`): the
+/// Cholesky factor `l` of `K_mm` and the `second` factor of the formulation (`L_B` or `L_M`), each
+/// `m x m`, freed once packed.
+fn variance_factors(
+    settings: &SparseSettings,
+    l: Vec<f64>,
+    second: Vec<f64>,
+    m: usize,
+    sn2: f64,
+) -> Option<VarianceFactors> {
+    if settings.keep_variance {
+        let lp = pack_lower(&l, m);
+        drop(l);
+        let sp = pack_lower(&second, m);
+        drop(second);
+        Some(match settings.formulation {
+            Formulation::Whitened => VarianceFactors::Whitened { l: lp, lb: sp },
+            Formulation::Direct => VarianceFactors::Direct {
+                l: lp,
+                lm: sp,
+                noise_variance: sn2,
+            },
+        })
+    } else {
+        None
+    }
+}
+
 pub(crate) fn fit_prepared(
     prep: &Prepared,
     hyper: &Hyperparameters,
@@ -457,22 +485,7 @@ pub(crate) fn fit_prepared(
     timings.solve = t.elapsed().as_secs_f64();
 
     let t = Instant::now();
-    let variance = if settings.keep_variance {
-        let lp = pack_lower(&l, m);
-        drop(l);
-        let sp = pack_lower(&second, m);
-        drop(second);
-        Some(match settings.formulation {
-            Formulation::Whitened => VarianceFactors::Whitened { l: lp, lb: sp },
-            Formulation::Direct => VarianceFactors::Direct {
-                l: lp,
-                lm: sp,
-                noise_variance: sn2,
-            },
-        })
-    } else {
-        None
-    };
+    let variance = variance_factors(settings, l, second, m, sn2);
     timings.pack = t.elapsed().as_secs_f64();
     let core = Core::new(
         prep.x_scaler.clone(),
