@@ -79,7 +79,6 @@ impl Topp {
         )?;
         let nv = self.nv;
         let m = nj - 1;
-        let delta = 1.0 / nj as f64;
         let jmax: Vec<f64> = (0..nv).map(|j| self.settings.jerk_limit_of(j)).collect();
         // x̄ on the jerk grid (interior points 1..=m), from the unlimited profile.
         let mut xbar: Vec<f64> = (1..=m)
@@ -101,89 +100,10 @@ impl Topp {
             let cap: Vec<f64> = (1..=m)
                 .map(|i| ((1.0 + rho) * xbar[i - 1]).min(g.xvel[i]))
                 .collect();
-            let mut rows = Rows::default();
-            // Equalities: power-law ends and x_{i+1} - x_i = Δ (u_i + u_{i+1}).
-            let e = 2.0 / (3.0 * delta);
-            rows.row(&[(iu(1), 1.0), (ix(1), -e)], 0.0);
-            rows.row(&[(iu(m), 1.0), (ix(m), e)], 0.0);
-            for i in 1..m {
-                rows.row(
-                    &[
-                        (ix(i + 1), 1.0),
-                        (ix(i), -1.0),
-                        (iu(i), -delta),
-                        (iu(i + 1), -delta),
-                    ],
-                    0.0,
-                );
-            }
-            let n_eq = rows.b.len();
-            for i in 1..=m {
-                let c = cap[i - 1];
-                for j in 0..nv {
-                    let k = i * nv + j;
-                    let (mu, qu, ml, ql) = viscous_bounds(g.kvis[k], xbar[i - 1], c);
-                    rows.row(
-                        &[(iu(i), g.a[k]), (ix(i), g.b[k] + mu)],
-                        self.tau_lim[j] - g.c[k] - qu,
-                    );
-                    rows.row(
-                        &[(iu(i), -g.a[k]), (ix(i), -(g.b[k] + ml))],
-                        self.tau_lim[j] + g.c[k] + ql,
-                    );
-                }
-                rows.row(&[(ix(i), 1.0)], c);
-                rows.row(&[(ix(i), -1.0)], 0.0);
-            }
-            // Jerk: B = q' du/ds + 3 q'' u + q''' x at both ends of every interval, |B| ≤ J / sqrt(X).
-            let jerk_rows = |p: usize, xi: usize, slope: &[(usize, f64)], rows: &mut Rows| {
-                let lim = 1.0 / cap[xi - 1].sqrt();
-                for j in 0..nv {
-                    let k = p * nv + j;
-                    let mut ent: Vec<(usize, f64)> =
-                        slope.iter().map(|&(c, v)| (c, g.dq[k] * v)).collect();
-                    if (1..=m).contains(&p) {
-                        ent.push((iu(p), 3.0 * g.ddq[k]));
-                        ent.push((ix(p), g.dddq[k]));
-                    }
-                    let neg: Vec<(usize, f64)> = ent.iter().map(|&(c, v)| (c, -v)).collect();
-                    rows.row(&ent, jmax[j] * lim);
-                    rows.row(&neg, jmax[j] * lim);
-                }
-            };
-            let end = 1.0 / (3.0 * delta);
-            jerk_rows(0, 1, &[(iu(1), end)], &mut rows);
-            jerk_rows(1, 1, &[(iu(1), end)], &mut rows);
-            jerk_rows(m, m, &[(iu(m), -end)], &mut rows);
-            jerk_rows(nj, m, &[(iu(m), -end)], &mut rows);
-            for i in 1..m {
-                let slope = [(iu(i + 1), 1.0 / delta), (iu(i), -1.0 / delta)];
-                jerk_rows(i, i, &slope, &mut rows);
-                jerk_rows(i + 1, i + 1, &slope, &mut rows);
-                // x stays positive inside the interval (at its midpoint).
-                rows.row(
-                    &[
-                        (ix(i), -1.0),
-                        (iu(i), -0.75 * delta),
-                        (iu(i + 1), -0.25 * delta),
-                    ],
-                    0.0,
-                );
-            }
+            let (rows, n_eq) = self.jerk_constraints(&g, nj, &xbar, &cap, &jmax);
             let nrows = rows.b.len();
             let a = CscMatrix::new_from_triplets(nrows, 2 * m, rows.i, rows.j, rows.v);
-            // Objective: second-order model of T ≈ Σ ω_i / sqrt(x_i) (ends: 3 Δ / sqrt(x) each).
-            let (mut pi, mut pj, mut pv) = (Vec::new(), Vec::new(), Vec::new());
-            let mut q = vec![0.0; 2 * m];
-            for i in 1..=m {
-                let w = if i == 1 || i == m { 3.5 * delta } else { delta };
-                let xb = xbar[i - 1];
-                pi.push(ix(i));
-                pj.push(ix(i));
-                pv.push(0.75 * w * xb.powf(-2.5));
-                q[ix(i)] = -1.25 * w * xb.powf(-1.5);
-            }
-            let p = CscMatrix::new_from_triplets(2 * m, 2 * m, pi, pj, pv);
+            let (p, q) = jerk_objective(nj, &xbar);
             let cones = [
                 SupportedConeT::ZeroConeT(n_eq),
                 SupportedConeT::NonnegativeConeT(nrows - n_eq),
@@ -265,6 +185,93 @@ impl Topp {
         })
     }
 
+    /// The constraints of one QP in `z = (x_1..x_m, u_1..u_m)` around the profile `xbar` (interior
+    /// points of the `nj`-interval jerk grid `g`) with the trust-region caps `cap`: the equalities
+    /// first (their count is returned with the rows), then torque, cap, jerk and positivity rows.
+    fn jerk_constraints(
+        &self,
+        g: &Grid,
+        nj: usize,
+        xbar: &[f64],
+        cap: &[f64],
+        jmax: &[f64],
+    ) -> (Rows, usize) {
+        let nv = self.nv;
+        let m = nj - 1;
+        let delta = 1.0 / nj as f64;
+        let (ix, iu) = (|i: usize| i - 1, |i: usize| m + i - 1);
+        let mut rows = Rows::default();
+        // Equalities: power-law ends and x_{i+1} - x_i = Δ (u_i + u_{i+1}).
+        let e = 2.0 / (3.0 * delta);
+        rows.row(&[(iu(1), 1.0), (ix(1), -e)], 0.0);
+        rows.row(&[(iu(m), 1.0), (ix(m), e)], 0.0);
+        for i in 1..m {
+            rows.row(
+                &[
+                    (ix(i + 1), 1.0),
+                    (ix(i), -1.0),
+                    (iu(i), -delta),
+                    (iu(i + 1), -delta),
+                ],
+                0.0,
+            );
+        }
+        let n_eq = rows.b.len();
+        for i in 1..=m {
+            let c = cap[i - 1];
+            for j in 0..nv {
+                let k = i * nv + j;
+                let (mu, qu, ml, ql) = viscous_bounds(g.kvis[k], xbar[i - 1], c);
+                rows.row(
+                    &[(iu(i), g.a[k]), (ix(i), g.b[k] + mu)],
+                    self.tau_lim[j] - g.c[k] - qu,
+                );
+                rows.row(
+                    &[(iu(i), -g.a[k]), (ix(i), -(g.b[k] + ml))],
+                    self.tau_lim[j] + g.c[k] + ql,
+                );
+            }
+            rows.row(&[(ix(i), 1.0)], c);
+            rows.row(&[(ix(i), -1.0)], 0.0);
+        }
+        // Jerk: B = q' du/ds + 3 q'' u + q''' x at both ends of every interval, |B| ≤ J / sqrt(X).
+        let jerk_rows = |p: usize, xi: usize, slope: &[(usize, f64)], rows: &mut Rows| {
+            let lim = 1.0 / cap[xi - 1].sqrt();
+            for j in 0..nv {
+                let k = p * nv + j;
+                let mut ent: Vec<(usize, f64)> =
+                    slope.iter().map(|&(c, v)| (c, g.dq[k] * v)).collect();
+                if (1..=m).contains(&p) {
+                    ent.push((iu(p), 3.0 * g.ddq[k]));
+                    ent.push((ix(p), g.dddq[k]));
+                }
+                let neg: Vec<(usize, f64)> = ent.iter().map(|&(c, v)| (c, -v)).collect();
+                rows.row(&ent, jmax[j] * lim);
+                rows.row(&neg, jmax[j] * lim);
+            }
+        };
+        let end = 1.0 / (3.0 * delta);
+        jerk_rows(0, 1, &[(iu(1), end)], &mut rows);
+        jerk_rows(1, 1, &[(iu(1), end)], &mut rows);
+        jerk_rows(m, m, &[(iu(m), -end)], &mut rows);
+        jerk_rows(nj, m, &[(iu(m), -end)], &mut rows);
+        for i in 1..m {
+            let slope = [(iu(i + 1), 1.0 / delta), (iu(i), -1.0 / delta)];
+            jerk_rows(i, i, &slope, &mut rows);
+            jerk_rows(i + 1, i + 1, &slope, &mut rows);
+            // x stays positive inside the interval (at its midpoint).
+            rows.row(
+                &[
+                    (ix(i), -1.0),
+                    (iu(i), -0.75 * delta),
+                    (iu(i + 1), -0.25 * delta),
+                ],
+                0.0,
+            );
+        }
+        (rows, n_eq)
+    }
+
     fn jerk_segments(grid: &[f64], x: &[f64], u: &[f64]) -> (Vec<Segment>, Vec<f64>) {
         let nj = grid.len() - 1;
         let v: Vec<f64> = x.iter().map(|x| x.max(0.0).sqrt()).collect();
@@ -312,4 +319,25 @@ impl Topp {
         let (segs, v) = Self::jerk_segments(grid, x, u);
         Trajectory::new(path, grid.to_vec(), segs, &v)
     }
+}
+
+/// The objective of one QP around the profile `xbar` (interior points of the `nj`-interval jerk
+/// grid): `½ zᵀ P z + qᵀ z`.
+fn jerk_objective(nj: usize, xbar: &[f64]) -> (CscMatrix<f64>, Vec<f64>) {
+    let m = nj - 1;
+    let delta = 1.0 / nj as f64;
+    let ix = |i: usize| i - 1;
+    // Objective: second-order model of T ≈ Σ ω_i / sqrt(x_i) (ends: 3 Δ / sqrt(x) each).
+    let (mut pi, mut pj, mut pv) = (Vec::new(), Vec::new(), Vec::new());
+    let mut q = vec![0.0; 2 * m];
+    for i in 1..=m {
+        let w = if i == 1 || i == m { 3.5 * delta } else { delta };
+        let xb = xbar[i - 1];
+        pi.push(ix(i));
+        pj.push(ix(i));
+        pv.push(0.75 * w * xb.powf(-2.5));
+        q[ix(i)] = -1.25 * w * xb.powf(-1.5);
+    }
+    let p = CscMatrix::new_from_triplets(2 * m, 2 * m, pi, pj, pv);
+    (p, q)
 }
