@@ -5,7 +5,10 @@
 //! the progress bars, tables and plots):
 //!
 //! - [`dataset`], [`npy`]: the ground-truth dataset on disk (chunks of `.npy` arrays);
-//! - [`generate`]: chunked, resumable, shardable ground-truth generation with the optimal planner;
+//! - [`chunked`]: chunked, resumable, shardable generation of records by any solver (which chunks a
+//!   shard still lacks, solved in parallel, each written atomically);
+//! - [`ground_truth`]: a scenario's ground truth: the query list, the dataset metadata and the run
+//!   with the optimal planner (through [`chunked`]);
 //! - [`init`]: a working demo scenario for any serial arm from its URDF (`tomp init`);
 //! - [`train()`]: DMP³ encoding of every solved record, PCA compression of the weights and the
 //!   sparse-GP fit, giving a [`tomp_planner::TrainedModel`] (written with `tomp_planner::file`).
@@ -74,11 +77,15 @@
 #![deny(missing_docs)]
 #![allow(clippy::needless_range_loop)]
 
+pub mod chunked;
 pub mod dataset;
 mod error;
 pub mod eval;
-pub mod generate;
-pub mod generation;
+/// The former name of [`chunked`].
+pub use chunked as generate;
+pub mod ground_truth;
+/// The former name of [`ground_truth`].
+pub use ground_truth as generation;
 pub mod init;
 mod metric;
 pub mod npy;

@@ -1,10 +1,10 @@
 //! A scenario's ground-truth generation: the query list `A_1 x A_2 x payloads`, the dataset
 //! metadata, and the run with the optimal planner (chunked, resumable, shardable; see
-//! [`crate::generate`]).
+//! [`crate::chunked`]).
 
+use crate::chunked::{GenerateReport, generate, pending_queries};
 use crate::dataset::{self, DATASET_VERSION, DatasetMeta};
 use crate::error::{Context, Result, bail};
-use crate::generate::{GenerateReport, generate, pending_queries};
 use crate::progress::Progress;
 use crate::scenario::Loaded;
 use std::cell::RefCell;

@@ -1,4 +1,4 @@
-//! Chunked, resumable, shardable ground-truth generation.
+//! Chunked, resumable, shardable generation of dataset records by any solver.
 //!
 //! The caller provides the deterministic global query list and a solver; this module decides which
 //! chunks the folder's shard still lacks, solves each chunk's queries in parallel (rayon) and writes
