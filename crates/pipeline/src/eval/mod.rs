@@ -43,19 +43,7 @@ pub fn evaluate(
     progress: &dyn Progress,
 ) -> Result<Eval> {
     let d = l.model.nv;
-    let exact = match &o.queries {
-        Some(q) => {
-            if let Some((i, x)) = q.iter().enumerate().find(|(_, x)| x.len() != 2 * d + 1) {
-                bail!(
-                    "test query {i} has {} numbers, this {d}-joint robot's have {}",
-                    x.len(),
-                    2 * d + 1
-                );
-            }
-            q.clone()
-        }
-        None => test_queries(l, o.count, o.seed)?,
-    };
+    let exact = exact_queries(l, o, d)?;
     if !(o.start_noise.is_finite() && o.start_noise >= 0.0) {
         bail!("start noise {} rad: must be finite and >= 0", o.start_noise);
     }
@@ -71,35 +59,7 @@ pub fn evaluate(
         }
     }
     let ts = planner.model().torque_scale;
-    let mut rows = Vec::new();
-    if nominal.is_some() {
-        rows.push(row_of(
-            "no_intervention",
-            &results,
-            margin,
-            &|r| r.nominal_raw_duration,
-            &|r| r.nominal_raw_peak_utilization,
-        ));
-    }
-    let raw_name = if ts < 1.0 {
-        "backoff"
-    } else {
-        "no_intervention"
-    };
-    type Pick = fn(&QueryResult) -> f64;
-    let mut variants: Vec<(&str, Pick, Pick)> = Vec::new();
-    if !(nominal.is_some() && raw_name == "no_intervention") {
-        variants.push((raw_name, |r| r.raw_duration, |r| r.raw_peak_utilization));
-    }
-    variants.push(("prolong", |r| r.plan_duration, |r| r.plan_peak_utilization));
-    variants.push((
-        "scale_to_limit",
-        |r| r.limit_duration,
-        |r| r.limit_peak_utilization,
-    ));
-    for (name, dur, util) in variants {
-        rows.push(row_of(name, &results, margin, &dur, &util));
-    }
+    let rows = variant_rows(&results, margin, nominal.is_some(), ts);
 
     // Ruckig baseline, tuned on the test queries as the paper did.
     let ruckig_report = if o.ruckig {
@@ -117,38 +77,7 @@ pub fn evaluate(
         None
     };
 
-    // Fig. 3: one query at the heaviest payload, re-solved for its samples.
-    let heaviest = l.heaviest_payload();
-    let limits = planner.torque_limits().to_vec();
-    let mut example = None;
-    if let Some(r) = results
-        .iter()
-        .find(|r| r.x[2 * d] == heaviest && r.error.is_none())
-    {
-        let nominal_settings = l.optimal_settings(1.0)?;
-        let mut dy = l.optimal_dynamics()?;
-        let mut ws = Workspace::new(d, &nominal_settings);
-        let (_, sol) = crate::scenario::solve_record(
-            &mut dy,
-            &mut ws,
-            &nominal_settings,
-            &r.x,
-            l.payload_com(),
-            0.004,
-            (&l.model.lower, &l.model.upper),
-            0.0,
-        );
-        if let Some(sol) = sol.filter(|s| s.status == Status::Solved) {
-            let smp = sol.trajectory.sample(&mut dy, 0.004);
-            let optimal = traj_of(smp.t, smp.q, smp.qd, smp.qdd, &smp.tau, &limits);
-            let p = planner.plan(&input_of(&r.x, d))?;
-            example = Some(Example {
-                x: r.x.clone(),
-                optimal,
-                learned: rows_of(&p, d, &limits),
-            });
-        }
-    }
+    let example = fig3_example(l, planner, &results, d)?;
 
     let warm_start = if o.warm_start > 0 {
         Some(warm_start(l, planner, &results, o.warm_start, progress)?)
@@ -215,6 +144,103 @@ pub fn evaluate(
         queries: results,
         example,
     })
+}
+
+/// The exact test queries: `o.queries` (each checked to have `2 d + 1` numbers) or fresh random
+/// ones.
+fn exact_queries(l: &Loaded, o: &EvalOptions, d: usize) -> Result<Vec<Vec<f64>>> {
+    let exact = match &o.queries {
+        Some(q) => {
+            if let Some((i, x)) = q.iter().enumerate().find(|(_, x)| x.len() != 2 * d + 1) {
+                bail!(
+                    "test query {i} has {} numbers, this {d}-joint robot's have {}",
+                    x.len(),
+                    2 * d + 1
+                );
+            }
+            q.clone()
+        }
+        None => test_queries(l, o.count, o.seed)?,
+    };
+    Ok(exact)
+}
+
+/// The rows of the variants (`no_intervention` of the nominal model, the raw prediction, then
+/// prolonged and scaled to the limit), from the results and the torque margin; `ts` is the
+/// model's torque scale.
+fn variant_rows(results: &[QueryResult], margin: f64, nominal: bool, ts: f64) -> Vec<Row> {
+    let mut rows = Vec::new();
+    if nominal {
+        rows.push(row_of(
+            "no_intervention",
+            results,
+            margin,
+            &|r| r.nominal_raw_duration,
+            &|r| r.nominal_raw_peak_utilization,
+        ));
+    }
+    let raw_name = if ts < 1.0 {
+        "backoff"
+    } else {
+        "no_intervention"
+    };
+    type Pick = fn(&QueryResult) -> f64;
+    let mut variants: Vec<(&str, Pick, Pick)> = Vec::new();
+    if !(nominal && raw_name == "no_intervention") {
+        variants.push((raw_name, |r| r.raw_duration, |r| r.raw_peak_utilization));
+    }
+    variants.push(("prolong", |r| r.plan_duration, |r| r.plan_peak_utilization));
+    variants.push((
+        "scale_to_limit",
+        |r| r.limit_duration,
+        |r| r.limit_peak_utilization,
+    ));
+    for (name, dur, util) in variants {
+        rows.push(row_of(name, results, margin, &dur, &util));
+    }
+    rows
+}
+
+/// Fig. 3: one query at the heaviest payload, re-solved by the optimal planner for its samples
+/// and planned by `planner` (`None` when no such query was solved).
+fn fig3_example(
+    l: &Loaded,
+    planner: &Planner,
+    results: &[QueryResult],
+    d: usize,
+) -> Result<Option<Example>> {
+    let heaviest = l.heaviest_payload();
+    let limits = planner.torque_limits().to_vec();
+    let mut example = None;
+    if let Some(r) = results
+        .iter()
+        .find(|r| r.x[2 * d] == heaviest && r.error.is_none())
+    {
+        let nominal_settings = l.optimal_settings(1.0)?;
+        let mut dy = l.optimal_dynamics()?;
+        let mut ws = Workspace::new(d, &nominal_settings);
+        let (_, sol) = crate::scenario::solve_record(
+            &mut dy,
+            &mut ws,
+            &nominal_settings,
+            &r.x,
+            l.payload_com(),
+            0.004,
+            (&l.model.lower, &l.model.upper),
+            0.0,
+        );
+        if let Some(sol) = sol.filter(|s| s.status == Status::Solved) {
+            let smp = sol.trajectory.sample(&mut dy, 0.004);
+            let optimal = traj_of(smp.t, smp.q, smp.qd, smp.qdd, &smp.tau, &limits);
+            let p = planner.plan(&input_of(&r.x, d))?;
+            example = Some(Example {
+                x: r.x.clone(),
+                optimal,
+                learned: rows_of(&p, d, &limits),
+            });
+        }
+    }
+    Ok(example)
 }
 
 /// Each evaluated (perturbed) query planned again from its exact start: how many of either
