@@ -165,6 +165,66 @@ pub fn within_5pct(entries: &[Entry], method: &str, full: &Entry) -> Option<usiz
     best
 }
 
+/// The hyperparameters of the training report at `path`, if one is given.
+fn hyperparameters_from(path: Option<&std::path::Path>) -> Result<Option<Hyperparameters>> {
+    let fixed: Option<Hyperparameters> = match path {
+        Some(p) => {
+            let text =
+                std::fs::read_to_string(p).with_context(|| format!("reading {}", p.display()))?;
+            let r: TrainReport = serde_json::from_str(&text)
+                .with_context(|| format!("{}: not a training report", p.display()))?;
+            Some(r.hyperparameters)
+        }
+        None => None,
+    };
+    Ok(fixed)
+}
+
+/// The records of the pool pairs that `method` selects (`count` points per region) from the
+/// full enumeration `ds` of the two regions' pools (`sizes` points each), as a dataset.
+fn subset_dataset(
+    l: &Loaded,
+    ds: &Dataset,
+    method: &str,
+    count: usize,
+    sizes: &[usize],
+) -> Result<Dataset> {
+    let d = l.model.nv;
+    let np = l.scenario.payloads.masses_kg.len();
+    let chosen = tomp_active::select_pools(
+        &l.pools,
+        method_of(method)?,
+        count,
+        l.pipeline.generate.seed,
+    )?;
+    let (a1, a2) = (&chosen.regions[0].indices, &chosen.regions[1].indices);
+    let mut records = Vec::with_capacity(a1.len() * a2.len() * np);
+    for &i in a1 {
+        for &j in a2 {
+            for p in 0..np {
+                let idx = (i * sizes[1] + j) * np + p;
+                let r = ds
+                    .records
+                    .binary_search_by_key(&idx, |r| r.index)
+                    .map(|k| &ds.records[k])
+                    .map_err(|_| {
+                        PipelineError::Invalid(format!("query {idx} missing from the dataset"))
+                    })?;
+                // The dataset's enumeration order must be the pools' order.
+                if r.x[..d] != l.pools.regions[0].q[i] || r.x[d..2 * d] != l.pools.regions[1].q[j] {
+                    bail!("query {idx} is not pool pair ({i}, {j}); regenerate the pools");
+                }
+                records.push(r.clone());
+            }
+        }
+    }
+    let sub = Dataset {
+        meta: ds.meta.clone(),
+        records,
+    };
+    Ok(sub)
+}
+
 /// Runs (or resumes) the sweep of `a` on the scenario `l`; every finished model is saved to
 /// `a.out` at once.
 pub fn sweep(l: &Loaded, a: &SweepConfig, progress: &dyn Progress) -> Result<Sweep> {
@@ -187,16 +247,7 @@ pub fn sweep(l: &Loaded, a: &SweepConfig, progress: &dyn Progress) -> Result<Swe
             sizes.get(1).unwrap_or(&0)
         );
     }
-    let fixed: Option<Hyperparameters> = match &a.hyper_from {
-        Some(p) => {
-            let text =
-                std::fs::read_to_string(p).with_context(|| format!("reading {}", p.display()))?;
-            let r: TrainReport = serde_json::from_str(&text)
-                .with_context(|| format!("{}: not a training report", p.display()))?;
-            Some(r.hyperparameters)
-        }
-        None => None,
-    };
+    let fixed = hyperparameters_from(a.hyper_from.as_deref())?;
     let exact = test_queries(l, a.test_queries, a.seed)?;
     let (lower, upper) = (&l.model.lower[..d], &l.model.upper[..d]);
     let queries = perturb_starts(&exact, lower, upper, a.start_noise, a.seed);
@@ -261,41 +312,7 @@ pub fn sweep(l: &Loaded, a: &SweepConfig, progress: &dyn Progress) -> Result<Swe
                 }
             }
         } else {
-            let chosen = tomp_active::select_pools(
-                &l.pools,
-                method_of(&method)?,
-                count,
-                l.pipeline.generate.seed,
-            )?;
-            let (a1, a2) = (&chosen.regions[0].indices, &chosen.regions[1].indices);
-            let mut records = Vec::with_capacity(a1.len() * a2.len() * np);
-            for &i in a1 {
-                for &j in a2 {
-                    for p in 0..np {
-                        let idx = (i * sizes[1] + j) * np + p;
-                        let r = ds
-                            .records
-                            .binary_search_by_key(&idx, |r| r.index)
-                            .map(|k| &ds.records[k])
-                            .map_err(|_| {
-                                PipelineError::Invalid(format!(
-                                    "query {idx} missing from the dataset"
-                                ))
-                            })?;
-                        // The dataset's enumeration order must be the pools' order.
-                        if r.x[..d] != l.pools.regions[0].q[i]
-                            || r.x[d..2 * d] != l.pools.regions[1].q[j]
-                        {
-                            bail!("query {idx} is not pool pair ({i}, {j}); regenerate the pools");
-                        }
-                        records.push(r.clone());
-                    }
-                }
-            }
-            let sub = Dataset {
-                meta: ds.meta.clone(),
-                records,
-            };
+            let sub = subset_dataset(l, &ds, &method, count, &sizes)?;
             let n = sub.solved().count();
             let (m, _) = train(
                 &sub,
