@@ -10,15 +10,20 @@
 //!
 //! A test binary that measures allocations declares the allocator itself:
 //!
-//! ```ignore
+//! ```
 //! use tomp_test_support::CountingAllocator;
 //!
 //! #[global_allocator]
 //! static GLOBAL: CountingAllocator = CountingAllocator;
 //!
-//! let before = tomp_test_support::thread_allocations();
-//! // ... the code that must not allocate ...
-//! assert_eq!(tomp_test_support::thread_allocations() - before, 0);
+//! fn main() {
+//!     let mut v = Vec::with_capacity(16);
+//!     let before = tomp_test_support::thread_allocations();
+//!     v.extend_from_slice(&[1.0_f64; 16]); // within capacity: no allocation
+//!     assert_eq!(tomp_test_support::thread_allocations() - before, 0);
+//!     v.push(2.0); // grows: one allocation
+//!     assert_eq!(tomp_test_support::thread_allocations() - before, 1);
+//! }
 //! ```
 
 use std::alloc::{GlobalAlloc, Layout, System};
