@@ -19,6 +19,23 @@ pub fn irb1100_path() -> std::path::PathBuf {
         .join("../../fixtures/robots/irb1100_4_058.urdf")
 }
 
+/// A fixture robot by name: `irb1100` (the default of the examples), `ur5e` or `panda`
+/// (`fixtures/robots/franka_panda_dh.urdf`), as loaded.
+pub fn fixture(name: &str) -> Option<ModelDynamics> {
+    let file = match name {
+        "irb1100" => "irb1100_4_058.urdf",
+        "ur5e" => "ur5e.urdf",
+        "panda" => "franka_panda_dh.urdf",
+        _ => return None,
+    };
+    let path = std::path::Path::new(env!("CARGO_MANIFEST_DIR"))
+        .join("../../fixtures/robots")
+        .join(file);
+    Some(ModelDynamics::new(
+        Model::from_urdf_file(path).expect("fixture robot"),
+    ))
+}
+
 /// The IRB 1100 as loaded (viscous + exact-sign Coulomb friction, armature from the URDF).
 pub fn irb1100() -> ModelDynamics {
     let model = Model::from_urdf_file(irb1100_path()).expect("IRB 1100 fixture");
@@ -54,9 +71,17 @@ impl QuerySet {
 
 /// `count` random queries of `set`, payload uniform in [0, 4] kg at [`PAYLOAD_COM`]. Workspace
 /// queries whose holding torque at the start or goal exceeds 90 % of a limit are redrawn (no
-/// motion exists when the robot cannot hold itself).
+/// motion exists when the robot cannot hold itself). The box sets need the IRB 1100 (its OPW
+/// inverse kinematics); the workspace set takes any robot.
 pub fn queries(model: &Model, set: QuerySet, count: usize, seed: u64) -> Vec<Query> {
-    let params = OpwParameters::from_model(model).expect("OPW parameters");
+    let params = if set == QuerySet::Workspace {
+        None
+    } else {
+        Some(
+            OpwParameters::from_model(model)
+                .expect("OPW parameters (box queries need the IRB 1100)"),
+        )
+    };
     let config = Configuration {
         shoulder: Shoulder::Front,
         elbow: Elbow::Up,
@@ -72,7 +97,7 @@ pub fn queries(model: &Model, set: QuerySet, count: usize, seed: u64) -> Vec<Que
                 0.42 + rng.random_range(-0.11..0.11),
             ];
             let pose = Isometry3::from_parts(Translation3::new(p[0], p[1], p[2]), rot);
-            if let Ok(sols) = opw_inverse(&params, &pose)
+            if let Ok(sols) = opw_inverse(params.as_ref().expect("OPW parameters"), &pose)
                 && let Some(s) = sols.get(config)
                 && s.within_limits
             {

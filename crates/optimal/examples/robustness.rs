@@ -9,7 +9,8 @@
 //! `set` is `scenario` (box to box in `fixtures/scenarios/fixed.toml`'s boxes), `workspace`
 //! (joint vectors uniform within the limits) or `mixed` (alternately); payloads uniform in
 //! 0-4 kg, 3 cm along the tool axis. `OUT_JSON=path` writes every query with its duration,
-//! status and CPU time (the input of `tools/ipopt_reference.py`); `SLOW_MS=x` prints every
+//! status and CPU time (the input of `tools/ipopt_reference.py`); `ROBOT=ur5e` or `ROBOT=panda`
+//! solves the workspace set on that fixture robot instead of the IRB 1100; `SLOW_MS=x` prints every
 //! solve slower than x ms of CPU; `JERK_PENALTY`, `FRICTION_WINDOW` and `TOL_STEP` override
 //! those settings; `PRESET=fine` starts from `Settings::fine()` instead of the default.
 #[path = "../benches/box_queries.rs"]
@@ -62,7 +63,9 @@ fn main() {
     };
     // ONLY=i solves query i alone (with VERBOSE_SQP=1 to watch its SQP).
     let only: Option<usize> = std::env::var("ONLY").ok().and_then(|v| v.parse().ok());
-    let mut robot = box_queries::irb1100();
+    // ROBOT=ur5e|panda solves workspace queries on another fixture robot (default irb1100).
+    let robot_name = std::env::var("ROBOT").unwrap_or_else(|_| "irb1100".into());
+    let mut robot = box_queries::fixture(&robot_name).expect("ROBOT: irb1100 | ur5e | panda");
     let queries = box_queries::queries(&robot.model, set, count, seed);
     let mut ws = Workspace::new(robot.nv(), &settings);
     let mut status: BTreeMap<String, usize> = BTreeMap::new();

@@ -105,6 +105,9 @@ pub struct Workspace {
     r_t: usize,
     r_pos: usize,
     r_vel: usize,
+    /// First row of the velocity limits inside the intervals (at each interval's velocity
+    /// extremum of the current iterate).
+    r_vel_inner: usize,
     r_jerk: usize,
     r_tau: usize,
     // problem constants of the current query
@@ -115,7 +118,8 @@ pub struct Workspace {
     vmax: Vec<f64>,
     tmax: Vec<f64>,
     jmax: Vec<f64>,
-    wj: f64,
+    /// Per-joint weight of the jerk regulariser on `Σ_k (Δa'_{k,j})²` (see the crate docs).
+    wj: Vec<f64>,
     // refinement state, (N + 1) * nv
     tau_fac: Vec<f64>,
     /// Exact torque utilisation at each knot in the last sampled check, (N + 1) * nv.
@@ -185,7 +189,8 @@ impl Workspace {
         let r_t = m_eq;
         let r_pos = r_t + 2;
         let r_vel = r_pos + 2 * n * (big_n - 1);
-        let r_jerk = r_vel + 2 * n * (big_n - 1);
+        let r_vel_inner = r_vel + 2 * n * (big_n - 1);
+        let r_jerk = r_vel_inner + 2 * n * big_n;
         let r_tau = r_jerk + 2 * n * big_n;
         let m = r_tau + 2 * n * (big_n - 1);
         let kn = (big_n + 1) * n;
@@ -198,6 +203,7 @@ impl Workspace {
             r_t,
             r_pos,
             r_vel,
+            r_vel_inner,
             r_jerk,
             r_tau,
             q_start: vec![0.0; n],
@@ -207,7 +213,7 @@ impl Workspace {
             vmax: vec![0.0; n],
             tmax: vec![0.0; n],
             jmax: vec![0.0; n],
-            wj: 0.0,
+            wj: vec![0.0; n],
             tau_fac: vec![1.0; kn],
             knot_util: vec![0.0; kn],
             vel_fac: vec![1.0; kn],

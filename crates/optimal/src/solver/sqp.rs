@@ -138,7 +138,12 @@ impl Workspace {
         // z[0] holds the initial duration here; switch to the time variable u = (T_ref / T)².
         self.tref = self.z[0];
         self.z[0] = 1.0;
-        self.wj = settings.jerk_penalty / (self.qs * self.qs);
+        // The regulariser is w ∫ (jerk_j / J_j)² ds at the reference duration: jerk in units of its
+        // bound, so that its share of the objective does not depend on the motion's size or speed.
+        let t6 = self.tref.powi(6);
+        for j in 0..n {
+            self.wj[j] = settings.jerk_penalty / (t6 * self.jmax[j] * self.jmax[j]);
+        }
         for i in 0..self.nz {
             self.w2[i] = if i == 0 {
                 1.0
@@ -383,10 +388,10 @@ impl Workspace {
         for k in 0..big_n {
             for j in 0..n {
                 let da = z[self.ix(k + 1, 2, j)] - z[self.ix(k, 2, j)];
-                r += da * da;
+                r += self.wj[j] * da * da;
             }
         }
-        1.0 / z[0].sqrt() + self.wj * inv_sigma * r
+        1.0 / z[0].sqrt() + inv_sigma * r
     }
 
     /// `∇f(z) · d`.
@@ -398,9 +403,9 @@ impl Workspace {
         for k in 0..big_n {
             for j in 0..n {
                 let (i1, i0) = (self.ix(k + 1, 2, j), self.ix(k, 2, j));
-                r += 2.0 * (z[i1] - z[i0]) * (self.d[i1] - self.d[i0]);
+                r += 2.0 * self.wj[j] * (z[i1] - z[i0]) * (self.d[i1] - self.d[i0]);
             }
         }
-        -0.5 * z[0].powf(-1.5) * self.d[0] + self.wj * inv_sigma * r
+        -0.5 * z[0].powf(-1.5) * self.d[0] + inv_sigma * r
     }
 }
