@@ -4,12 +4,20 @@ use crate::cmd_dynamics::{RobotArgs, parse_list, parse_vec3, payload};
 use anyhow::{Context, Result, bail};
 use serde::Serialize;
 
-use tomp_optimal::{ModelDynamics, Settings, Status, Workspace};
+use tomp_optimal::{ModelDynamics, Preset, Settings, Status, Workspace};
+
+fn parse_preset(s: &str) -> Result<Preset, String> {
+    match s {
+        "accurate" => Ok(Preset::Accurate),
+        "fast" => Ok(Preset::Fast),
+        _ => Err(format!("`{s}`: the presets are `accurate` and `fast`")),
+    }
+}
 
 use crate::cmd_dynamics::JointList;
 
 /// The examples at the end of `--help` (parsed by the CLI's tests).
-const OPTIMAL_EXAMPLES: &str = "Examples:\n  tomp optimal --urdf fixtures/robots/ur5e.urdf --q-start=0,-1.57,1.57,-1.57,-1.57,0 --q-goal=1.2,-1.2,1.2,-1.57,-1.57,1.2 --payload-mass 3\n  tomp optimal --urdf fixtures/robots/ur5e.urdf --q-start=0,-1.57,1.57,-1.57,-1.57,0 --q-goal=1.2,-1.2,1.2,-1.57,-1.57,1.2 --intervals 80 --json\n";
+const OPTIMAL_EXAMPLES: &str = "Examples:\n  tomp optimal --urdf fixtures/robots/ur5e.urdf --q-start=0,-1.57,1.57,-1.57,-1.57,0 --q-goal=1.2,-1.2,1.2,-1.57,-1.57,1.2 --payload-mass 3\n  tomp optimal --urdf fixtures/robots/ur5e.urdf --q-start=0,-1.57,1.57,-1.57,-1.57,0 --q-goal=1.2,-1.2,1.2,-1.57,-1.57,1.2 --preset fast --json\n";
 
 /// `tomp optimal`.
 #[derive(clap::Args, Debug)]
@@ -35,9 +43,14 @@ pub struct OptimalArgs {
     /// Jerk limit for every joint, rad/s³.
     #[arg(long, default_value_t = tomp_optimal::DEFAULT_JERK_LIMIT)]
     jerk_limit: f64,
-    /// Number of transcription intervals.
-    #[arg(long, default_value_t = Settings::default().intervals)]
-    intervals: usize,
+    /// Transcription preset: `accurate` (80 intervals, within 0.1 % of an independent optimum on
+    /// the fixture robots) or `fast` (32 intervals, the runtime fallback's, about a third of the
+    /// CPU time and up to a few percent slower where the velocity limits bind).
+    #[arg(long, default_value = "accurate", value_parser = parse_preset)]
+    preset: Preset,
+    /// Number of transcription intervals (default: the preset's).
+    #[arg(long)]
+    intervals: Option<usize>,
     /// Sampling period of the printed trajectory, s.
     #[arg(long, default_value_t = 0.004)]
     dt: f64,
@@ -48,6 +61,7 @@ pub struct OptimalArgs {
 
 #[derive(Serialize)]
 struct SettingsOut {
+    preset: &'static str,
     torque_scale: f64,
     jerk_limits: Vec<f64>,
     intervals: usize,
@@ -106,11 +120,12 @@ pub fn run(args: &OptimalArgs) -> Result<()> {
     if !(args.dt.is_finite() && args.dt > 0.0 && args.dt <= 1.0) {
         bail!("--dt {}: must be in (0, 1] s", args.dt);
     }
+    let base = Settings::preset(args.preset);
     let settings = Settings {
         torque_scale: args.torque_scale,
         jerk_limit: args.jerk_limit,
-        intervals: args.intervals,
-        ..Settings::default()
+        intervals: args.intervals.unwrap_or(base.intervals),
+        ..base
     };
     settings.validate(n).context("invalid settings")?;
     let mut robot = ModelDynamics::new(model);
@@ -135,6 +150,7 @@ pub fn run(args: &OptimalArgs) -> Result<()> {
         constraint_violation: sol.constraint_violation,
         optimality_residual: sol.optimality_residual,
         settings: SettingsOut {
+            preset: args.preset.name(),
             torque_scale: settings.torque_scale,
             jerk_limits: (0..n).map(|j| settings.jerk_limit_of(j)).collect(),
             intervals: settings.intervals,
@@ -159,9 +175,11 @@ pub fn run(args: &OptimalArgs) -> Result<()> {
         println!("{}", serde_json::to_string(&out)?);
     } else {
         println!(
-            "{:?}: duration {:.4} s, {} iterations, {:.1} ms, peak torque {:.3}, peak velocity {:.3} ({} samples at {} s)",
+            "{:?}: duration {:.4} s ({} preset, {} intervals), {} iterations, {:.1} ms, peak torque {:.3}, peak velocity {:.3} ({} samples at {} s)",
             out.status,
             out.duration,
+            args.preset.name(),
+            settings.intervals,
             out.iterations,
             out.solve_time_ms,
             out.peak_torque_utilization,

@@ -35,7 +35,12 @@
 //! `|v'_{k,j}| ≤ v_{max,j} T_ref u^{-1/2}` and the jerk limit
 //! `|a'_{k+1,j} - a'_{k,j}| ≤ σ J_{max,j} T_ref^3 u^{-3/2}` have convex right-hand sides; each QP
 //! replaces them by their tangents at the current `u_0`, which lie below them, so the linearised
-//! constraints are conservative. Torques are evaluated at the interior knots with
+//! constraints are conservative. With piecewise-constant jerk the velocity is quadratic on each
+//! interval and peaks between the knots where the acceleration changes sign, by up to
+//! `J h² / 8` above the knot values; so each interval also bounds the velocity at that peak of
+//! the current iterate (`s* = σ a'_k / (a'_k - a'_{k+1})`, the midpoint when the acceleration
+//! keeps its sign), a row that moves with the iterate: without it a motion that rides its
+//! velocity limit failed the sampled check and cycled through its refinements. Torques are evaluated at the interior knots with
 //! `\dot q = v' \sqrt{u} / T_ref` and `\ddot q = a' u / T_ref^2`: the dominant term `M(q) a' u` is
 //! bilinear in `(a', u)` instead of `∝ 1/T²`, so the linear model of the torque is exact along
 //! pure time scaling. They are linearised with the analytic RNEA derivatives:
@@ -55,14 +60,16 @@
 //! # Objective, SQP and globalisation
 //!
 //! ```math
-//! f(z) = \frac{T}{T_{ref}} + \frac{w}{q_s^2\,\sigma}\sum_{k,j}(a'_{k+1,j}-a'_{k,j})^2,
+//! f(z) = \frac{T}{T_{ref}} + \frac{w}{\sigma\,T_{ref}^6}\sum_{k,j}\frac{(a'_{k+1,j}-a'_{k,j})^2}{J_{max,j}^2},
 //! \qquad \frac{T}{T_{ref}} = u^{-1/2}
 //! ```
 //!
-//! `T_ref` is the initial duration and `q_s = max_j |q_{g,j} - q_{s,j}|`. The jerk regulariser
-//! (`jerk_penalty`, default `w = 1e-6`) makes the motion of the joints that are not time-critical
-//! unique and conditions the problem (measured cost against 1e-8: 0.3 % of duration on average
-//! at `N = 32`, more on long motions; see below). Each SQP
+//! `T_ref` is the initial duration. The jerk regulariser is `w Σ_j ∫ (jerk_j / J_max,j)² ds` at
+//! the reference duration (`jerk_penalty`, default `w = 1e-6`): it makes the motion of the joints
+//! that are not time-critical unique, and being in units of the jerk bound its share of the
+//! objective is at most `w` per joint, so it cannot buy smoothness with duration. (Scaled by the
+//! motion's size instead, as `w / q_s²`, it was worth about 0.6 of `T / T_ref` on a 1.5 rad
+//! velocity-bound move and cost 3-4 % of its duration.) Each SQP
 //! iteration solves the convex QP `min f̂(z) + ρ/2 ‖W(z - z_0)‖²` (`f̂`: `f` with `u^{-1/2}` replaced
 //! by its second-order model) subject to the linear(ised) constraints and a trust region
 //! `T ∈ [T_0 (1-δ), 2 T_0]` (the QP solvers are described in the next section). The QPs are
@@ -231,7 +238,7 @@ pub use dynamics::{FrictionModel, PlanarTwoLink, PrismaticAxes, RobotDynamics};
 pub use error::OptimalError;
 pub use model::ModelDynamics;
 
-pub use settings::{DEFAULT_JERK_LIMIT, QpSolver, Settings};
+pub use settings::{DEFAULT_JERK_LIMIT, Preset, QpSolver, Settings};
 pub use solver::{Check, Solution, Status, Workspace};
 pub use trajectory::{Samples, Trajectory};
 

@@ -19,6 +19,29 @@ pub enum QpSolver {
     Clarabel,
 }
 
+/// A named choice of the transcription's accuracy against its CPU time.
+#[derive(Clone, Copy, Debug, Default, PartialEq, Eq, Serialize, Deserialize)]
+#[serde(rename_all = "snake_case")]
+pub enum Preset {
+    /// [`Settings::fine`]: 80 intervals, within 0.1 % of an independent optimum on the fixture
+    /// robots, velocity-bound motions included.
+    #[default]
+    Accurate,
+    /// [`Settings::default`]: 32 intervals, about a third of the CPU time; up to a few percent
+    /// slower motions where the velocity limits bind.
+    Fast,
+}
+
+impl Preset {
+    /// The preset's name, as `tomp optimal --preset` takes it.
+    pub fn name(self) -> &'static str {
+        match self {
+            Self::Accurate => "accurate",
+            Self::Fast => "fast",
+        }
+    }
+}
+
 /// Settings of the time-optimal solver.
 #[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
 pub struct Settings {
@@ -31,11 +54,12 @@ pub struct Settings {
     pub jerk_limit: f64,
     /// Optional per-joint jerk limits, length `nv` (rad/s³); overrides `jerk_limit`.
     pub jerk_limits: Option<Vec<f64>>,
-    /// Weight `w` of the jerk regulariser `w / (q_s² σ) Σ_k Σ_j (Δa'_{k,j})²` in normalised units
-    /// (added to `T / T_ref`). It makes the motion of joints that are not time-critical unique and
-    /// conditions the SQP. Default 1e-6: on 20 IRB 1100 box-to-box queries it lengthens the motions
-    /// by 0.29 % on average against 1e-8 and needed 27 instead of 48 iterations (median, measured
-    /// before the QP-accuracy and filter changes, which brought the default to 14).
+    /// Weight `w` of the jerk regulariser `w Σ_j ∫_0^1 (jerk_j / J_j)² ds` (jerk at the reference
+    /// duration, in units of each joint's jerk bound `J_j`; added to `T / T_ref`). It makes the
+    /// motion of joints that are not time-critical unique. Its share of the objective is at most
+    /// `w` per joint whatever the motion's size, so that it cannot trade duration for smoothness
+    /// (a regulariser scaled by the motion's size cost 3-4 % on velocity-bound motions).
+    /// Default 1e-6.
     pub jerk_penalty: f64,
     /// Maximum number of SQP iterations (QP solves) per attempt, refinements included. Default 80.
     pub max_iterations: usize,
@@ -97,18 +121,25 @@ impl Default for Settings {
 }
 
 impl Settings {
-    /// The fine transcription for references where the duration must be close to the true
-    /// optimum: `N = 80` intervals, jerk penalty `1e-8` and 150 SQP iterations per attempt (the
-    /// weaker regulariser converges more slowly), the rest as [`Settings::default`]. Measured on
-    /// 12 random IRB 1100 queries against IPOPT on a 96-interval transcription under the same
-    /// exact-physics rule (BENCHMARKS.md): +0.05 % mean, +0.18 % max (the default: +1.5 %,
-    /// +4.6 %), at about 5x the default's CPU time (median 74 ms on a loaded 2 GHz core).
+    /// The accurate transcription, for ground truth and for `tomp optimal`: `N = 80` intervals and
+    /// 150 SQP iterations per attempt, the rest as [`Settings::default`] (the fast preset of the
+    /// runtime's fallback). On motions that ride the velocity limits the 32 uniform intervals of
+    /// the default cannot place the jerk-limited ramps into and out of the plateau (they last
+    /// `2 sqrt(v_max / J)`, about one interval): 3.3 % above IPOPT on 96 intervals on random Panda
+    /// workspace motions, against 0.02 % with this preset (BENCHMARKS.md), at about 3x the CPU time.
     pub fn fine() -> Self {
         Self {
             intervals: 80,
-            jerk_penalty: 1e-8,
             max_iterations: 150,
             ..Self::default()
+        }
+    }
+
+    /// The settings of a named preset.
+    pub fn preset(preset: Preset) -> Self {
+        match preset {
+            Preset::Accurate => Self::fine(),
+            Preset::Fast => Self::default(),
         }
     }
 

@@ -8,7 +8,7 @@ use numpy::{PyArray1, PyArray2};
 use pyo3::exceptions::PyValueError;
 use pyo3::prelude::*;
 
-use tomp_optimal::{ModelDynamics, Settings, Status, Workspace};
+use tomp_optimal::{ModelDynamics, Preset, Settings, Status, Workspace};
 
 /// The status as a string: "solved", "max_iterations", "infeasible" or "numerical_error".
 pub fn status_name(s: Status) -> &'static str {
@@ -202,19 +202,20 @@ pub fn times_arg(t: &Bound<'_, PyAny>) -> PyResult<(Vec<f64>, bool)> {
     Ok((vector_unchecked(t, "t")?, true))
 }
 
-/// optimal(robot, q_start, q_goal, payload=None, settings=None, dt=0.004) -> OptimalResult
+/// optimal(robot, q_start, q_goal, payload=None, settings=None, dt=0.004, preset="accurate") -> OptimalResult
 ///
 /// The fastest rest-to-rest motion from `q_start` to `q_goal` (rad, (nv,) each) that keeps every
 /// torque within `settings["torque_scale"]` times the robot's limits, with the velocity, position
 /// and jerk limits (tomp-optimal's SQP; the ground truth the planner learns; the same problem as
 /// `tomp optimal`). `payload`: a mass in kg (point mass at the tip-link origin), a tomp.Payload,
-/// or None for the robot's current payload. `settings`: a dict overlaid on the solver's defaults
+/// or None for the robot's current payload. `preset`: "accurate" (80 intervals, as `tomp optimal`)
+/// or "fast" (32, the runtime fallback's). `settings`: a dict overlaid on the preset's settings
 /// (e.g. {"torque_scale": 0.97, "intervals": 32}; see OptimalResult.settings for all keys). Every
 /// verdict uses exact Coulomb friction (sign(0) = 0); the optimiser bounds the jump itself
 /// (`settings["friction_window"]`). The result is sampled every `dt` seconds. Runs without
 /// the GIL. Raises ValueError for bad input (lengths, NaN, outside the joint limits, settings).
 #[pyfunction]
-#[pyo3(signature = (robot, q_start, q_goal, payload = None, settings = None, dt = 0.004))]
+#[pyo3(signature = (robot, q_start, q_goal, payload = None, settings = None, dt = 0.004, preset = "accurate"))]
 #[allow(clippy::too_many_arguments)]
 pub fn optimal(
     py: Python<'_>,
@@ -224,7 +225,17 @@ pub fn optimal(
     payload: Option<&Bound<'_, PyAny>>,
     settings: Option<&Bound<'_, PyAny>>,
     dt: f64,
+    preset: &str,
 ) -> PyResult<OptimalResult> {
+    let preset = match preset {
+        "accurate" => Preset::Accurate,
+        "fast" => Preset::Fast,
+        other => {
+            return Err(PyValueError::new_err(format!(
+                "preset `{other}`: the presets are \"accurate\" and \"fast\""
+            )));
+        }
+    };
     let mut model = robot.model().clone();
     drop(robot);
     let q_start = vector_unchecked(q_start, "q_start")?;
@@ -232,7 +243,7 @@ pub fn optimal(
     if let Some(p) = Payload::from_arg(payload)? {
         model.set_payload(&p.to_rust()).map_err(dyn_err)?;
     }
-    let settings: Settings = overlay(&Settings::default(), settings, "settings")?;
+    let settings: Settings = overlay(&Settings::preset(preset), settings, "settings")?;
     let n = model.nv;
     settings.validate(n).map_err(opt_err)?;
     if !(dt.is_finite() && dt > 0.0 && dt <= 1.0) {

@@ -60,3 +60,22 @@ def test_optimal_errors(urdf, queries):
         tomp.optimal(robot, qs, qg, dt=0.0)
     with pytest.raises(ValueError, match="mass"):
         tomp.optimal(robot, qs, qg, payload=-2.0)
+
+
+def test_optimal_presets_match_the_cli(urdf, cli, queries):
+    qs, qg, m = split(queries[1])
+    robot = tomp.Robot.from_urdf(urdf)
+    for preset, intervals in [("fast", 32), ("accurate", 80)]:
+        res = subprocess.run(
+            [str(cli), "optimal", "--urdf", str(urdf), "--q-start", csv_list(qs), "--q-goal",
+             csv_list(qg), "--payload-mass", repr(m), "--preset", preset, "--json"],
+            capture_output=True, text=True, check=True,
+        )
+        rust = json.loads(res.stdout)
+        assert rust["settings"]["preset"] == preset
+        assert rust["settings"]["intervals"] == intervals
+        out = tomp.optimal(robot, qs, qg, payload=m, preset=preset)
+        assert out.settings["intervals"] == intervals
+        assert out.duration == rust["duration"]
+    with pytest.raises(ValueError, match="presets are"):
+        tomp.optimal(robot, qs, qg, preset="fine")

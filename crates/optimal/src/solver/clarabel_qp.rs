@@ -120,14 +120,36 @@ impl Workspace {
         cl.solve();
         let st = cl.solution.status;
         if st_s == QpStatus::Solved && matches!(st, SolverStatus::Solved) {
-            let dx = (0..self.nz)
-                .map(|i| (xs[i] - cl.solution.x[i]).abs() * self.w2[i].sqrt())
-                .fold(0.0, f64::max);
-            let zmax = cl.solution.z.iter().fold(1.0f64, |m, v| m.max(v.abs()));
-            let dz = (0..self.m)
-                .map(|i| (zs[i] - cl.solution.z[i]).abs())
+            // The points' distance in the QP's own metric, sqrt(δᵀPδ) (P is positive definite
+            // through the proximal term): along directions in which the objective is nearly flat
+            // (joints without an active limit) the minimiser is defined only as sharply as that.
+            let mut dxpd = 0.0;
+            for c in 0..p.n {
+                for e in p.colptr[c]..p.colptr[c + 1] {
+                    let r = p.rowval[e];
+                    let k = if r == c { 1.0 } else { 2.0 };
+                    dxpd +=
+                        k * p.nzval[e] * (xs[r] - cl.solution.x[r]) * (xs[c] - cl.solution.x[c]);
+                }
+            }
+            let dx = dxpd.max(0.0).sqrt();
+            // The multipliers through the constraints, Aᵀz: where active rows are degenerate (a
+            // velocity plateau's knot and interior rows) the multipliers themselves are not
+            // unique, their force on the variables is.
+            let mut force = vec![0.0; 2 * self.nz];
+            for c in 0..a.n {
+                for e in a.colptr[c]..a.colptr[c + 1] {
+                    let r = a.rowval[e];
+                    force[c] += a.nzval[e] * zs[r];
+                    force[self.nz + c] += a.nzval[e] * cl.solution.z[r];
+                }
+            }
+            let (fs_, fc_) = force.split_at(self.nz);
+            let fmax = fc_.iter().fold(1.0f64, |m, v| m.max(v.abs()));
+            let dz = (0..self.nz)
+                .map(|i| (fs_[i] - fc_[i]).abs())
                 .fold(0.0, f64::max)
-                / zmax;
+                / fmax;
             // QP objective of both points (P is the upper triangle).
             let obj = |x: &[f64]| {
                 let mut f = 0.0;
@@ -199,7 +221,8 @@ mod tests {
     use crate::{PlanarTwoLink, Settings};
 
     /// Every QP of a real SQP run, solved by both backends at 1e-10: same primal solution and
-    /// same multipliers (equality multipliers recovered by the knot recursion included).
+    /// the same multipliers' force `Aᵀz` (equality multipliers recovered by the knot recursion
+    /// included).
     #[test]
     fn structured_qp_matches_clarabel_on_every_sqp_subproblem() {
         for (q_start, q_goal, payload, big_n) in [
@@ -232,12 +255,10 @@ mod tests {
                 diffs.len()
             );
             assert!(diffs.len() >= 3, "{} QPs", diffs.len());
-            // The QPs are nearly flat along joints without active limits (proximal weight down
-            // to 1e-6), so the primal points agree less tightly than objective, time variable
-            // and multipliers.
+            // Primal distance in the P metric, Aᵀz relative to its largest entry.
             for (i, d) in diffs.iter().enumerate() {
                 assert!(
-                    d[0] < 1e-4 && d[1] < 1e-5 && d[2] < 1e-9 && d[3] < 1e-6,
+                    d[0] < 1e-5 && d[1] < 1e-5 && d[2] < 1e-9 && d[3] < 1e-6,
                     "N {big_n}, QP {i}: differences (primal, multipliers, objective, u) {d:?}"
                 );
             }

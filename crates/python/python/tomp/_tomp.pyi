@@ -422,11 +422,13 @@ def optimal(
     payload: float | Payload | None = None,
     settings: OptimalSettings | None = None,
     dt: float = 0.004,
+    preset: Literal["accurate", "fast"] = "accurate",
 ) -> OptimalResult:
     """The fastest rest-to-rest motion that keeps every torque within settings["torque_scale"]
     times the limits (tomp-optimal's SQP, the same problem as `tomp optimal`). `payload`: kg,
-    a Payload, or None for the robot's current payload. Runs without the GIL. ValueError for
-    bad input."""
+    a Payload, or None for the robot's current payload. `preset`: "accurate" (80 intervals, as
+    `tomp optimal`) or "fast" (32, the runtime fallback's); `settings` overlay the preset's.
+    Runs without the GIL. ValueError for bad input."""
 
 class Trajectory:
     """A planned trajectory at the control rate: read-only, cached (K, dof) float64 arrays."""

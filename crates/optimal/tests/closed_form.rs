@@ -1,0 +1,133 @@
+//! The accurate preset against closed-form and independent optima on the fixture robots.
+//!
+//! One joint moving alone, far from its torque limits, has the jerk-limited optimum of a velocity
+//! plateau between two ramps (no acceleration bound):
+//!
+//! ```text
+//! T = d / v_max + 2 sqrt(v_max / J)      (for d >= 2 v_max sqrt(v_max / J))
+//! ```
+//!
+//! Every joint of every fixture robot is tried from the middle of its range; the test first checks
+//! with the dynamics that this profile stays below the torque limits (every joint, exact
+//! friction, 1 kHz), at the default jerk bound or else at 1000 rad/s³, and solves only those
+//! cases. The planner knows nothing of the case: no special
+//! path for one moving joint.
+
+use tomp_dynamics::{Data, Model, rnea};
+use tomp_optimal::{ModelDynamics, Preset, Settings, Status, Workspace};
+
+fn fixture(file: &str) -> Model {
+    let path = std::path::Path::new(env!("CARGO_MANIFEST_DIR"))
+        .join("../../fixtures/robots")
+        .join(file);
+    Model::from_urdf_file(path).expect("fixture robot")
+}
+
+/// Position, velocity and acceleration at `t` of the plateau profile from 0 to `d > 0`.
+fn plateau_profile(d: f64, v: f64, jerk: f64, t: f64) -> (f64, f64, f64) {
+    let t1 = (v / jerk).sqrt();
+    let total = d / v + 2.0 * t1;
+    // Acceleration phase from rest: +J on [0, t1], -J on [t1, 2 t1].
+    let ramp = |t: f64| -> (f64, f64, f64) {
+        if t <= t1 {
+            (jerk * t.powi(3) / 6.0, jerk * t * t / 2.0, jerk * t)
+        } else {
+            let s = t - t1;
+            let (q1, v1, a1) = (jerk * t1.powi(3) / 6.0, jerk * t1 * t1 / 2.0, jerk * t1);
+            (
+                q1 + v1 * s + a1 * s * s / 2.0 - jerk * s.powi(3) / 6.0,
+                v1 + a1 * s - jerk * s * s / 2.0,
+                a1 - jerk * s,
+            )
+        }
+    };
+    if t <= 2.0 * t1 {
+        ramp(t)
+    } else if t >= total - 2.0 * t1 {
+        let (q, qd, qdd) = ramp((total - t).max(0.0));
+        (d - q, qd, -qdd)
+    } else {
+        (v * t1 + v * (t - 2.0 * t1), v, 0.0)
+    }
+}
+
+/// The largest torque utilisation of the profile of joint `j` from `q0` by `d` (1 kHz).
+fn profile_torque(model: &Model, q0: &[f64], j: usize, d: f64, jerk: f64) -> f64 {
+    let v = model.velocity_limit[j];
+    let total = d / v + 2.0 * (v / jerk).sqrt();
+    let mut data = Data::new(model);
+    let n = model.nv;
+    let (mut q, mut qd, mut qdd) = (q0.to_vec(), vec![0.0; n], vec![0.0; n]);
+    let mut peak = 0.0f64;
+    let steps = (total / 1e-3).ceil() as usize;
+    for i in 0..=steps {
+        let (p, pv, pa) = plateau_profile(d, v, jerk, (i as f64 * 1e-3).min(total));
+        q[j] = q0[j] + p;
+        qd[j] = pv;
+        qdd[j] = pa;
+        let tau = rnea(model, &mut data, &q, &qd, &qdd);
+        for (t, l) in tau.iter().zip(&model.effort_limit) {
+            peak = peak.max(t.abs() / l);
+        }
+    }
+    peak
+}
+
+#[test]
+fn one_joint_at_its_velocity_limit_matches_the_closed_form() {
+    let settings = Settings::preset(Preset::Accurate);
+    let mut solved = 0;
+    for file in ["franka_panda_dh.urdf", "ur5e.urdf", "irb1100_4_058.urdf"] {
+        let model = fixture(file);
+        let n = model.nv;
+        let mid: Vec<f64> = (0..n)
+            .map(|j| 0.5 * (model.lower[j].max(-3.0) + model.upper[j].min(3.0)))
+            .collect();
+        let mut ws = Workspace::new(n, &settings);
+        let mut robot = ModelDynamics::new(model.clone());
+        let mut per_robot = 0;
+        for j in 0..n {
+            let range = model.upper[j].min(3.0) - model.lower[j].max(-3.0);
+            let d = (0.6 * range).min(1.5);
+            let v = model.velocity_limit[j];
+            let mut q0 = mid.clone();
+            q0[j] -= 0.5 * d;
+            // The default jerk bound first; a lower one where its ramps need more torque than the
+            // joint has (the optimum is then torque-bound, not this closed form).
+            let Some(jerk) = [settings.jerk_limit, 1000.0].into_iter().find(|&jerk| {
+                d >= 2.0 * v * (v / jerk).sqrt() && profile_torque(&model, &q0, j, d, jerk) <= 0.98
+            }) else {
+                eprintln!(
+                    "{file} joint {}: no plateau within the torque limits, skipped",
+                    j + 1
+                );
+                continue;
+            };
+            let settings = Settings {
+                jerk_limit: jerk,
+                ..settings.clone()
+            };
+            let mut q1 = q0.clone();
+            q1[j] += d;
+            let sol = ws.solve(&mut robot, &q0, &q1, &settings).unwrap();
+            let closed = d / v + 2.0 * (v / jerk).sqrt();
+            let t = sol.trajectory.duration;
+            eprintln!(
+                "{file} joint {}: d {d:.3} v {v:.3} J {jerk}: {t:.5} s against {closed:.5} ({:+.3} %), {} iterations",
+                j + 1,
+                100.0 * (t / closed - 1.0),
+                sol.iterations
+            );
+            assert_eq!(sol.status, Status::Solved, "{file} joint {}", j + 1);
+            assert!(
+                (t / closed - 1.0).abs() <= 1e-3,
+                "{file} joint {}: {t} s against the closed form {closed} s",
+                j + 1
+            );
+            per_robot += 1;
+        }
+        assert!(per_robot >= 1, "{file}: only {per_robot} joints to test");
+        solved += per_robot;
+    }
+    assert!(solved >= 5, "{solved} cases");
+}
