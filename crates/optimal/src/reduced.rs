@@ -288,6 +288,31 @@ impl Reduced {
         x: &mut [f64],
         zc: &mut [f64],
     ) -> (QpStatus, usize) {
+        let rebuild = self.update_pattern(nv, big_n, m_eq, p, a);
+        let nb = self.nb;
+        self.particular_solution(z_cur, dq);
+        self.reduced_objective(p, qv);
+        self.reduced_rows(b);
+        // Warm start at the current iterate: θ = 0 is x_p, which is the iterate itself when the
+        // iterate satisfies the equalities.
+        self.qp.warm = WARM_FLOOR;
+        if self.qp.warm > 0.0 {
+            self.qp.y.fill(0.0);
+            self.qp.y[nb] = z_cur[0];
+        }
+        if rebuild {
+            self.qp.have_prev = false;
+        }
+        let status = self.qp.solve(tol);
+        let iters = self.qp.iterations;
+        self.expand_solution(x, zc);
+        self.equality_multipliers(p, qv, a, x, zc, qs);
+        (status, iters)
+    }
+
+    /// Refreshes the row values of A, rebuilding the pattern-dependent data when the shape or
+    /// the pattern changed (or a row pair stopped being a negation); returns whether it did.
+    fn update_pattern(&mut self, nv: usize, big_n: usize, m_eq: usize, p: &Csc, a: &Csc) -> bool {
         let rebuild = !self.built
             || self.nv != nv
             || self.big_n != big_n
@@ -307,10 +332,15 @@ impl Reduced {
                 self.build(nv, big_n, m_eq, p, a);
             }
         }
-        let n = nv;
-        let nb = self.nb;
+        rebuild
+    }
+
+    /// Particular solution `x_p`: interior accelerations of the iterate `z_cur`, two moments
+    /// corrected so that the motion ends at `dq` at rest, integrated exactly.
+    fn particular_solution(&mut self, z_cur: &[f64], dq: &[f64]) {
+        let n = self.nv;
+        let big_n = self.big_n;
         let sigma = 1.0 / big_n as f64;
-        // Particular solution: interior accelerations of the iterate, two moments corrected.
         self.xp.fill(0.0);
         for j in 0..n {
             let (mut s0, mut s1) = (0.0, 0.0);
@@ -343,7 +373,10 @@ impl Reduced {
             }
             self.acc = acc;
         }
-        // Reduced objective: Zᵀ P Z (band + border) and c = Zᵀ (P x_p + q).
+    }
+
+    /// Reduced objective: Zᵀ P Z (band + border) and c = Zᵀ (P x_p + q).
+    fn reduced_objective(&mut self, p: &Csc, qv: &[f64]) {
         let bw = self.qp.bw;
         let wd = bw + 1;
         self.qp.pb.fill(0.0);
@@ -381,7 +414,10 @@ impl Reduced {
                 self.qp.c[self.zrow_idx[f]] += self.zrow_val[f] * self.w[i];
             }
         }
-        // Reduced rows.
+    }
+
+    /// Reduced rows: θ-parts `G Z`, `u` coefficients and the bounds shifted by `G x_p`.
+    fn reduced_rows(&mut self, b: &[f64]) {
         for (l, &(r, paired)) in self.lrow.iter().enumerate() {
             let mut hz = 0.0;
             let mut ru = 0.0;
@@ -410,19 +446,10 @@ impl Reduced {
                 f64::NEG_INFINITY
             };
         }
-        // Warm start at the current iterate: θ = 0 is x_p, which is the iterate itself when the
-        // iterate satisfies the equalities.
-        self.qp.warm = WARM_FLOOR;
-        if self.qp.warm > 0.0 {
-            self.qp.y.fill(0.0);
-            self.qp.y[nb] = z_cur[0];
-        }
-        if rebuild {
-            self.qp.have_prev = false;
-        }
-        let status = self.qp.solve(tol);
-        let iters = self.qp.iterations;
-        // Back to x and Clarabel's multipliers.
+    }
+
+    /// Back to x (`x_p + Z θ`) and Clarabel's inequality multipliers.
+    fn expand_solution(&self, x: &mut [f64], zc: &mut [f64]) {
         for i in 0..self.nz {
             let mut v = self.xp[i];
             for f in self.zrow_ptr[i]..self.zrow_ptr[i + 1] {
@@ -437,8 +464,6 @@ impl Reduced {
                 zc[r + 1] = self.qp.z_lo[l];
             }
         }
-        self.equality_multipliers(p, qv, a, x, zc, qs);
-        (status, iters)
     }
 
     /// Recovers the equality multipliers `zc[..m_eq]` from stationarity
