@@ -486,8 +486,57 @@ impl BandQp {
 
     /// Solves the QP from the standard (least-squares) starting point, or warm (see `warm`).
     pub fn solve(&mut self, tol: &Tolerances) -> QpStatus {
-        let nb = self.nb;
-        let ny = nb + 1;
+        self.one_sided_rows();
+        let m1 = self.c_row.len();
+        let warm_ok = self.warm > 0.0 && self.z.len() == m1 && self.have_prev;
+        for v in [
+            &mut self.s,
+            &mut self.z,
+            &mut self.rpv,
+            &mut self.t,
+            &mut self.ds,
+            &mut self.dz,
+            &mut self.ds_a,
+            &mut self.dz_a,
+            &mut self.gdy,
+            &mut self.zs,
+        ] {
+            v.resize(m1, 0.0);
+        }
+        self.iterations = 0;
+        let norm_c = self.c.iter().fold(0.0f64, |m, v| m.max(v.abs()));
+        let norm_h = self.c_h.iter().fold(0.0f64, |m, v| m.max(v.abs()));
+        if !self.start(warm_ok) {
+            return QpStatus::NumericalError;
+        }
+        let mut status = QpStatus::MaxIterations;
+        for it in 0..tol.max_iter {
+            self.iterations = it;
+            // Residuals. The primal residual is computed once; a step scales it by (1 - α)
+            // exactly (ds = -rp - G dy by construction), so later iterations update it.
+            if it == 0 {
+                self.primal_residual();
+            }
+            let mu = match self.termination(tol, norm_c, norm_h) {
+                Ok(mu) => mu,
+                Err(done) => {
+                    status = done;
+                    break;
+                }
+            };
+            if !self.predictor_corrector(mu, tol.refine) {
+                status = QpStatus::NumericalError;
+                break;
+            }
+            self.iterations = it + 1;
+        }
+        self.store_multipliers(status);
+        status
+    }
+
+    /// Marks the rows with consecutive θ indices and splits the two-sided rows into one-sided
+    /// constraints `sgn g_rᵀ y ≤ h`.
+    fn one_sided_rows(&mut self) {
         let nrows = self.nrows();
         self.contig.clear();
         for r in 0..nrows {
@@ -511,25 +560,12 @@ impl BandQp {
                 self.c_h.push(-self.lo[r]);
             }
         }
+    }
+
+    /// Starting slacks and multipliers (and `y` for the cold start); `warm_ok` when the
+    /// previous multipliers fit the current layout. False on a failed factorisation.
+    fn start(&mut self, warm_ok: bool) -> bool {
         let m1 = self.c_row.len();
-        let warm_ok = self.warm > 0.0 && self.z.len() == m1 && self.have_prev;
-        for v in [
-            &mut self.s,
-            &mut self.z,
-            &mut self.rpv,
-            &mut self.t,
-            &mut self.ds,
-            &mut self.dz,
-            &mut self.ds_a,
-            &mut self.dz_a,
-            &mut self.gdy,
-            &mut self.zs,
-        ] {
-            v.resize(m1, 0.0);
-        }
-        self.iterations = 0;
-        let norm_c = self.c.iter().fold(0.0f64, |m, v| m.max(v.abs()));
-        let norm_h = self.c_h.iter().fold(0.0f64, |m, v| m.max(v.abs()));
         if warm_ok {
             // Warm start: the caller's y, the previous multipliers, both pushed inside.
             let eps = self.warm;
@@ -553,108 +589,123 @@ impl BandQp {
             }
             self.gy = gy;
         } else if !self.cold_start() {
-            return QpStatus::NumericalError;
+            return false;
         }
-        let mut status = QpStatus::MaxIterations;
-        for it in 0..tol.max_iter {
-            self.iterations = it;
-            // Residuals. The primal residual is computed once; a step scales it by (1 - α)
-            // exactly (ds = -rp - G dy by construction), so later iterations update it.
-            if it == 0 {
-                let mut gy = std::mem::take(&mut self.gy);
-                self.rows_times(&self.y, &mut gy);
-                for c in 0..m1 {
-                    self.rpv[c] = self.c_sgn[c] * gy[self.c_row[c]] + self.s[c] - self.c_h[c];
-                }
-                self.gy = gy;
-            }
-            let (mut rp_max, mut sz, mut hz) = (0.0f64, 0.0, 0.0);
-            let (mut norm_s, mut norm_z) = (0.0f64, 0.0f64);
-            for c in 0..m1 {
-                let (sc, zc) = (self.s[c], self.z[c]);
-                rp_max = rp_max.max(self.rpv[c].abs());
-                sz += sc * zc;
-                hz += self.c_h[c] * zc;
-                norm_s = norm_s.max(sc);
-                norm_z = norm_z.max(zc);
-            }
-            let mut rd = std::mem::take(&mut self.rd);
-            self.p_times(&self.y, &mut rd);
-            let mut ypy = 0.0;
-            let mut cy = 0.0;
-            for i in 0..ny {
-                ypy += self.y[i] * rd[i];
-                cy += self.c[i] * self.y[i];
-                rd[i] += self.c[i];
-            }
-            self.tmp.fill(0.0);
-            for c in 0..m1 {
-                self.tmp[self.c_row[c]] += self.c_sgn[c] * self.z[c];
-            }
-            self.rows_transpose_add(&self.tmp, &mut rd);
-            let rd_max = rd.iter().fold(0.0f64, |m, v| m.max(v.abs()));
-            self.rd = rd;
-            let norm_y = self.y.iter().fold(0.0f64, |m, v| m.max(v.abs()));
-            let pobj = 0.5 * ypy + cy;
-            let dobj = -0.5 * ypy - hz;
-            let gap_abs = (pobj - dobj).abs();
-            let gap_rel = gap_abs / 1f64.max(pobj.abs().min(dobj.abs()));
-            let res_p = rp_max / 1f64.max(norm_h + norm_y + norm_s);
-            let res_d = rd_max / 1f64.max(norm_c + norm_y + norm_z);
-            if !(res_p.is_finite() && res_d.is_finite() && sz.is_finite()) {
-                status = QpStatus::NumericalError;
-                break;
-            }
-            if res_p <= tol.feas
-                && res_d <= tol.feas
-                && (gap_abs <= tol.gap_abs || gap_rel <= tol.gap_rel)
-            {
-                status = QpStatus::Solved;
-                break;
-            }
-            let mu = sz / m1 as f64;
-            // Normal matrix.
-            self.rw.fill(0.0);
-            for c in 0..m1 {
-                let zs = self.z[c] / self.s[c];
-                self.zs[c] = zs;
-                self.rw[self.c_row[c]] += zs;
-            }
-            if !self.factor() {
-                status = QpStatus::NumericalError;
-                break;
-            }
-            // Predictor (affine scaling): rc = s∘z.
-            for c in 0..m1 {
-                self.t[c] = self.z[c] - self.zs[c] * self.rpv[c];
-            }
-            self.direction(tol.refine);
-            let a_aff = self.max_step();
-            let mut mu_aff = 0.0;
-            for c in 0..m1 {
-                mu_aff += (self.s[c] + a_aff * self.ds[c]) * (self.z[c] + a_aff * self.dz[c]);
-            }
-            mu_aff /= m1 as f64;
-            let sigma = (mu_aff / mu).clamp(0.0, 1.0).powi(3);
-            self.ds_a.copy_from_slice(&self.ds);
-            self.dz_a.copy_from_slice(&self.dz);
-            // Corrector: rc = s∘z + ds_a∘dz_a - σμ.
-            for c in 0..m1 {
-                let rc = self.s[c] * self.z[c] + self.ds_a[c] * self.dz_a[c] - sigma * mu;
-                self.t[c] = rc / self.s[c] - self.zs[c] * self.rpv[c];
-            }
-            self.direction(tol.refine);
-            let alpha = (STEP_FRACTION * self.max_step()).min(1.0);
-            for i in 0..ny {
-                self.y[i] += alpha * self.dy[i];
-            }
-            for c in 0..m1 {
-                self.s[c] += alpha * self.ds[c];
-                self.z[c] += alpha * self.dz[c];
-                self.rpv[c] *= 1.0 - alpha;
-            }
-            self.iterations = it + 1;
+        true
+    }
+
+    /// Primal residual `rp = sgn G y + s - h` of the current point.
+    fn primal_residual(&mut self) {
+        let m1 = self.c_row.len();
+        let mut gy = std::mem::take(&mut self.gy);
+        self.rows_times(&self.y, &mut gy);
+        for c in 0..m1 {
+            self.rpv[c] = self.c_sgn[c] * gy[self.c_row[c]] + self.s[c] - self.c_h[c];
         }
+        self.gy = gy;
+    }
+
+    /// Dual residual into `rd`, then the termination test: `Err` with the final status when
+    /// converged or non-finite, else `Ok` with the complementarity `μ = sᵀz / m`.
+    fn termination(&mut self, tol: &Tolerances, norm_c: f64, norm_h: f64) -> Result<f64, QpStatus> {
+        let m1 = self.c_row.len();
+        let ny = self.nb + 1;
+        let (mut rp_max, mut sz, mut hz) = (0.0f64, 0.0, 0.0);
+        let (mut norm_s, mut norm_z) = (0.0f64, 0.0f64);
+        for c in 0..m1 {
+            let (sc, zc) = (self.s[c], self.z[c]);
+            rp_max = rp_max.max(self.rpv[c].abs());
+            sz += sc * zc;
+            hz += self.c_h[c] * zc;
+            norm_s = norm_s.max(sc);
+            norm_z = norm_z.max(zc);
+        }
+        let mut rd = std::mem::take(&mut self.rd);
+        self.p_times(&self.y, &mut rd);
+        let mut ypy = 0.0;
+        let mut cy = 0.0;
+        for i in 0..ny {
+            ypy += self.y[i] * rd[i];
+            cy += self.c[i] * self.y[i];
+            rd[i] += self.c[i];
+        }
+        self.tmp.fill(0.0);
+        for c in 0..m1 {
+            self.tmp[self.c_row[c]] += self.c_sgn[c] * self.z[c];
+        }
+        self.rows_transpose_add(&self.tmp, &mut rd);
+        let rd_max = rd.iter().fold(0.0f64, |m, v| m.max(v.abs()));
+        self.rd = rd;
+        let norm_y = self.y.iter().fold(0.0f64, |m, v| m.max(v.abs()));
+        let pobj = 0.5 * ypy + cy;
+        let dobj = -0.5 * ypy - hz;
+        let gap_abs = (pobj - dobj).abs();
+        let gap_rel = gap_abs / 1f64.max(pobj.abs().min(dobj.abs()));
+        let res_p = rp_max / 1f64.max(norm_h + norm_y + norm_s);
+        let res_d = rd_max / 1f64.max(norm_c + norm_y + norm_z);
+        if !(res_p.is_finite() && res_d.is_finite() && sz.is_finite()) {
+            return Err(QpStatus::NumericalError);
+        }
+        if res_p <= tol.feas
+            && res_d <= tol.feas
+            && (gap_abs <= tol.gap_abs || gap_rel <= tol.gap_rel)
+        {
+            return Err(QpStatus::Solved);
+        }
+        Ok(sz / m1 as f64)
+    }
+
+    /// One Mehrotra iteration at complementarity `mu`: normal matrix, predictor, corrector and
+    /// the step. False when the normal matrix does not factor.
+    fn predictor_corrector(&mut self, mu: f64, refine: bool) -> bool {
+        let m1 = self.c_row.len();
+        let ny = self.nb + 1;
+        // Normal matrix.
+        self.rw.fill(0.0);
+        for c in 0..m1 {
+            let zs = self.z[c] / self.s[c];
+            self.zs[c] = zs;
+            self.rw[self.c_row[c]] += zs;
+        }
+        if !self.factor() {
+            return false;
+        }
+        // Predictor (affine scaling): rc = s∘z.
+        for c in 0..m1 {
+            self.t[c] = self.z[c] - self.zs[c] * self.rpv[c];
+        }
+        self.direction(refine);
+        let a_aff = self.max_step();
+        let mut mu_aff = 0.0;
+        for c in 0..m1 {
+            mu_aff += (self.s[c] + a_aff * self.ds[c]) * (self.z[c] + a_aff * self.dz[c]);
+        }
+        mu_aff /= m1 as f64;
+        let sigma = (mu_aff / mu).clamp(0.0, 1.0).powi(3);
+        self.ds_a.copy_from_slice(&self.ds);
+        self.dz_a.copy_from_slice(&self.dz);
+        // Corrector: rc = s∘z + ds_a∘dz_a - σμ.
+        for c in 0..m1 {
+            let rc = self.s[c] * self.z[c] + self.ds_a[c] * self.dz_a[c] - sigma * mu;
+            self.t[c] = rc / self.s[c] - self.zs[c] * self.rpv[c];
+        }
+        self.direction(refine);
+        let alpha = (STEP_FRACTION * self.max_step()).min(1.0);
+        for i in 0..ny {
+            self.y[i] += alpha * self.dy[i];
+        }
+        for c in 0..m1 {
+            self.s[c] += alpha * self.ds[c];
+            self.z[c] += alpha * self.dz[c];
+            self.rpv[c] *= 1.0 - alpha;
+        }
+        true
+    }
+
+    /// Each row's bound multipliers from the one-sided ones; keeps them for the next warm
+    /// start when the solve succeeded.
+    fn store_multipliers(&mut self, status: QpStatus) {
+        let m1 = self.c_row.len();
         self.have_prev = status == QpStatus::Solved;
         self.z_hi.fill(0.0);
         self.z_lo.fill(0.0);
@@ -665,7 +716,6 @@ impl BandQp {
                 self.z_lo[self.c_row[c]] = self.z[c];
             }
         }
-        status
     }
 }
 
