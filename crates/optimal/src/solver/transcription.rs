@@ -210,13 +210,37 @@ impl Workspace {
     /// Fills P, q, A, b of the QP around the current `z`. The push sequence does not depend on
     /// the data, so the sparsity pattern is fixed.
     pub(super) fn assemble(&mut self, rho: f64, t_lo: f64, t_hi: f64) {
+        let u0 = self.z[0];
+        self.objective_model(rho, u0);
+        // ---- A, b ----
+        self.a.begin();
+        let row = self.boundary_rows(0);
+        let row = self.integration_rows(row);
+        debug_assert_eq!(row, self.m_eq);
+        let row = self.trust_rows(row, t_lo, t_hi);
+        debug_assert_eq!(row, self.r_pos);
+        let row = self.position_rows(row);
+        debug_assert_eq!(row, self.r_vel);
+        // Velocity limits |v'| <= vmax T = vmax T_ref u^{-1/2}; the convex right-hand side is
+        // replaced by its tangent at u0 (conservative).
+        let g0 = u0.powf(-0.5);
+        let g1 = -0.5 * u0.powf(-1.5);
+        let row = self.knot_velocity_rows(row, u0, g0, g1);
+        debug_assert_eq!(row, self.r_vel_inner);
+        let row = self.interior_velocity_rows(row, u0, g0, g1);
+        debug_assert_eq!(row, self.r_jerk);
+        let row = self.jerk_rows(row, u0);
+        debug_assert_eq!(row, self.r_tau);
+        let row = self.torque_rows(row, u0);
+        debug_assert_eq!(row, self.m);
+        self.a.finish();
+    }
+
+    /// P (upper triangle) and q: the quadratic model of the objective about `u0` plus the
+    /// proximal term of weight `rho`.
+    fn objective_model(&mut self, rho: f64, u0: f64) {
         let n = self.nv;
         let big_n = self.big_n;
-        let sigma = 1.0 / big_n as f64;
-        let u0 = self.z[0];
-        let qs = self.qs;
-        let tref = self.tref;
-        // ---- P (upper triangle) and q ----
         self.p.begin();
         for c in 0..self.nz {
             // Diagonal: proximal term plus the jerk penalty's diagonal.
@@ -247,11 +271,13 @@ impl Workspace {
         }
         // Linear term of the quadratic model of u^{-1/2} about u0.
         self.qv[0] += -0.5 * u0.powf(-1.5) - 0.75 * u0.powf(-2.5) * u0;
+    }
 
-        // ---- A, b ----
-        self.a.begin();
-        let mut row = 0;
-        // Boundary conditions (scaled by 1/qs).
+    /// Boundary conditions (scaled by 1/qs) from `row`; returns the next row.
+    fn boundary_rows(&mut self, mut row: usize) -> usize {
+        let n = self.nv;
+        let big_n = self.big_n;
+        let qs = self.qs;
         for kind in 0..3 {
             for j in 0..n {
                 let c = self.ix(0, kind, j);
@@ -268,7 +294,16 @@ impl Workspace {
                 row += 1;
             }
         }
-        // Exact integration of piecewise-constant jerk in normalised time.
+        row
+    }
+
+    /// Exact integration of piecewise-constant jerk in normalised time, from `row`; returns
+    /// the next row.
+    fn integration_rows(&mut self, mut row: usize) -> usize {
+        let n = self.nv;
+        let big_n = self.big_n;
+        let sigma = 1.0 / big_n as f64;
+        let qs = self.qs;
         for k in 0..big_n {
             for j in 0..n {
                 let (q0, v0, a0) = (self.ix(k, 0, j), self.ix(k, 1, j), self.ix(k, 2, j));
@@ -292,16 +327,25 @@ impl Workspace {
                 row += 1;
             }
         }
-        debug_assert_eq!(row, self.m_eq);
-        // Trust region on T.
+        row
+    }
+
+    /// Trust region on T (as bounds `t_lo ≤ u ≤ t_hi`), from `row`; returns the next row.
+    fn trust_rows(&mut self, mut row: usize, t_lo: f64, t_hi: f64) -> usize {
         self.a.push(row, 0, -1.0);
         self.b[row] = -t_lo;
         row += 1;
         self.a.push(row, 0, 1.0);
         self.b[row] = t_hi;
         row += 1;
-        debug_assert_eq!(row, self.r_pos);
-        // Position limits at interior knots.
+        row
+    }
+
+    /// Position limits at interior knots, from `row`; returns the next row.
+    fn position_rows(&mut self, mut row: usize) -> usize {
+        let n = self.nv;
+        let big_n = self.big_n;
+        let qs = self.qs;
         for k in 1..big_n {
             for j in 0..n {
                 let c = self.ix(k, 0, j);
@@ -314,11 +358,15 @@ impl Workspace {
                 row += 1;
             }
         }
-        debug_assert_eq!(row, self.r_vel);
-        // Velocity limits |v'| <= vmax T = vmax T_ref u^{-1/2}; the convex right-hand side is
-        // replaced by its tangent at u0 (conservative).
-        let g0 = u0.powf(-0.5);
-        let g1 = -0.5 * u0.powf(-1.5);
+        row
+    }
+
+    /// Velocity limits at interior knots, tangent `g0 + g1 (u - u0)` of `u^{-1/2}`, from `row`;
+    /// returns the next row.
+    fn knot_velocity_rows(&mut self, mut row: usize, u0: f64, g0: f64, g1: f64) -> usize {
+        let n = self.nv;
+        let big_n = self.big_n;
+        let tref = self.tref;
         for k in 1..big_n {
             for j in 0..n {
                 let c = self.ix(k, 1, j);
@@ -332,13 +380,21 @@ impl Workspace {
                 }
             }
         }
-        debug_assert_eq!(row, self.r_vel_inner);
-        // Velocity limits inside the intervals. With piecewise-constant jerk the velocity is
-        // quadratic on each interval, v'(s) = v'_k + a'_k s + (a'_{k+1} - a'_k) s² / (2σ), and
-        // peaks between the knots where the acceleration changes sign: a motion that rides its
-        // velocity limit would cross it there by up to J h² / 8 with only the knot rows. The row
-        // sits at that peak of the current iterate (the midpoint when there is none), the tangent
-        // of the convex `max_s |v'(s)|` there; it moves with the iterate, the pattern does not.
+        row
+    }
+
+    /// Velocity limits inside the intervals. With piecewise-constant jerk the velocity is
+    /// quadratic on each interval, v'(s) = v'_k + a'_k s + (a'_{k+1} - a'_k) s² / (2σ), and
+    /// peaks between the knots where the acceleration changes sign: a motion that rides its
+    /// velocity limit would cross it there by up to J h² / 8 with only the knot rows. The row
+    /// sits at that peak of the current iterate (the midpoint when there is none), the tangent
+    /// of the convex `max_s |v'(s)|` there; it moves with the iterate, the pattern does not.
+    /// From `row`; returns the next row.
+    fn interior_velocity_rows(&mut self, mut row: usize, u0: f64, g0: f64, g1: f64) -> usize {
+        let n = self.nv;
+        let big_n = self.big_n;
+        let sigma = 1.0 / big_n as f64;
+        let tref = self.tref;
         for k in 0..big_n {
             for j in 0..n {
                 let (cv, ca0, ca1) = (self.ix(k, 1, j), self.ix(k, 2, j), self.ix(k + 1, 2, j));
@@ -357,9 +413,16 @@ impl Workspace {
                 }
             }
         }
-        debug_assert_eq!(row, self.r_jerk);
-        // Jerk limits |Δa'| <= σ jmax T³ = σ jmax T_ref³ u^{-3/2}, convex right-hand side replaced
-        // by its tangent at u0 (conservative).
+        row
+    }
+
+    /// Jerk limits |Δa'| <= σ jmax T³ = σ jmax T_ref³ u^{-3/2}, convex right-hand side replaced
+    /// by its tangent at u0 (conservative). From `row`; returns the next row.
+    fn jerk_rows(&mut self, mut row: usize, u0: f64) -> usize {
+        let n = self.nv;
+        let big_n = self.big_n;
+        let sigma = 1.0 / big_n as f64;
+        let tref = self.tref;
         let h0 = u0.powf(-1.5);
         let h1 = -1.5 * u0.powf(-2.5);
         for k in 0..big_n {
@@ -376,9 +439,16 @@ impl Workspace {
                 }
             }
         }
-        debug_assert_eq!(row, self.r_tau);
-        // Torque limits, linearised: τ0 + J (z − z0), J by the chain rule through
-        // qd = v' √u / T_ref and qdd = a' u / T_ref² (bilinear in u: the main nonlinearity in T is gone).
+        row
+    }
+
+    /// Torque limits, linearised: τ0 + J (z − z0), J by the chain rule through
+    /// qd = v' √u / T_ref and qdd = a' u / T_ref² (bilinear in u: the main nonlinearity in T is
+    /// gone). From `row`; returns the next row.
+    fn torque_rows(&mut self, mut row: usize, u0: f64) -> usize {
+        let n = self.nv;
+        let big_n = self.big_n;
+        let tref = self.tref;
         let su = u0.sqrt();
         let nn = n * n;
         for k in 1..big_n {
@@ -418,8 +488,7 @@ impl Workspace {
                 }
             }
         }
-        debug_assert_eq!(row, self.m);
-        self.a.finish();
+        row
     }
 
     /// Physical-unit trajectory from the current iterate; the end states are snapped exactly.
