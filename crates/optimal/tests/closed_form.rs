@@ -131,3 +131,44 @@ fn one_joint_at_its_velocity_limit_matches_the_closed_form() {
     }
     assert!(solved >= 5, "{solved} cases");
 }
+
+/// A UR5e motion bound by both: joint 1 swings 3 rad carrying 5 kg on a reaching arm (its ramps
+/// into the velocity plateau are torque-bound) while joint 6 turns 3 rad at its velocity limit.
+/// The reference is `tools/ipopt_reference.py` on this query (IPOPT on 96 intervals, no
+/// regulariser, the same exact-friction 1 kHz check; 36 s of CPU):
+///
+/// ```text
+/// tools/ipopt_reference.py fixtures/robots/ur5e.urdf QUERY.json   # T_ref 1.10448 s, peak 1.0007
+/// ```
+#[test]
+fn a_torque_and_velocity_bound_motion_is_within_0_3_percent_of_ipopt() {
+    const IPOPT_96: f64 = 1.104483598463714;
+    let mut model = fixture("ur5e.urdf");
+    model
+        .set_payload(&tomp_dynamics::Payload::point_mass(
+            5.0,
+            nalgebra::Vector3::zeros(),
+        ))
+        .unwrap();
+    let settings = Settings::preset(Preset::Accurate);
+    let mut ws = Workspace::new(6, &settings);
+    let mut robot = ModelDynamics::new(model);
+    let q0 = [-1.5, -0.5, 0.3, -1.57, -1.57, -1.0];
+    let q1 = [1.5, -0.5, 0.3, -1.57, -1.57, 2.0];
+    let sol = ws.solve(&mut robot, &q0, &q1, &settings).unwrap();
+    let t = sol.trajectory.duration;
+    eprintln!(
+        "{t:.5} s against IPOPT {IPOPT_96:.5} ({:+.3} %), peak torque {:.4}, peak velocity {:.4}",
+        100.0 * (t / IPOPT_96 - 1.0),
+        sol.check.peak_torque_utilization,
+        sol.check.peak_velocity_utilization
+    );
+    assert_eq!(sol.status, Status::Solved, "{}", sol.message);
+    // Both limits bind: a motion that is bound by only one of them is not this test.
+    assert!(sol.check.peak_torque_utilization > 0.99);
+    assert!(sol.check.peak_velocity_utilization > 0.99);
+    assert!(
+        (t / IPOPT_96 - 1.0).abs() <= 3e-3,
+        "{t} s against {IPOPT_96} s"
+    );
+}
