@@ -124,6 +124,11 @@ impl Workspace {
                 add((q1 - q0 - sigma * v0 - sigma * sigma * (a0 / 3.0 + a1 / 6.0)).abs() / qs);
                 let jr = (a1 - a0).abs() - sigma * self.jmax[j] * t * t * t;
                 add((jr / (sigma * self.jmax[j] * self.tref.powi(3))).max(0.0));
+                let s = inner_peak(a0, a1, sigma);
+                let vin = v0 + a0 * s + (a1 - a0) * s * s / (2.0 * sigma);
+                let fac = self.vel_fac[k * n + j].min(self.vel_fac[(k + 1) * n + j]);
+                let vv = vin.abs() - self.vmax[j] * fac * t;
+                add((vv / (self.vmax[j] * self.tref)).max(0.0));
             }
         }
         for k in 1..big_n {
@@ -205,15 +210,38 @@ impl Workspace {
     /// Fills P, q, A, b of the QP around the current `z`. The push sequence does not depend on
     /// the data, so the sparsity pattern is fixed.
     pub(super) fn assemble(&mut self, rho: f64, t_lo: f64, t_hi: f64) {
+        let u0 = self.z[0];
+        self.objective_model(rho, u0);
+        // ---- A, b ----
+        self.a.begin();
+        let row = self.boundary_rows(0);
+        let row = self.integration_rows(row);
+        debug_assert_eq!(row, self.m_eq);
+        let row = self.trust_rows(row, t_lo, t_hi);
+        debug_assert_eq!(row, self.r_pos);
+        let row = self.position_rows(row);
+        debug_assert_eq!(row, self.r_vel);
+        // Velocity limits |v'| <= vmax T = vmax T_ref u^{-1/2}; the convex right-hand side is
+        // replaced by its tangent at u0 (conservative).
+        let g0 = u0.powf(-0.5);
+        let g1 = -0.5 * u0.powf(-1.5);
+        let row = self.knot_velocity_rows(row, u0, g0, g1);
+        debug_assert_eq!(row, self.r_vel_inner);
+        let row = self.interior_velocity_rows(row, u0, g0, g1);
+        debug_assert_eq!(row, self.r_jerk);
+        let row = self.jerk_rows(row, u0);
+        debug_assert_eq!(row, self.r_tau);
+        let row = self.torque_rows(row, u0);
+        debug_assert_eq!(row, self.m);
+        self.a.finish();
+    }
+
+    /// P (upper triangle) and q: the quadratic model of the objective about `u0` plus the
+    /// proximal term of weight `rho`.
+    fn objective_model(&mut self, rho: f64, u0: f64) {
         let n = self.nv;
         let big_n = self.big_n;
-        let sigma = 1.0 / big_n as f64;
-        let u0 = self.z[0];
-        let qs = self.qs;
-        let tref = self.tref;
-        // ---- P (upper triangle) and q ----
         self.p.begin();
-        let pen = 2.0 * self.wj * big_n as f64;
         for c in 0..self.nz {
             // Diagonal: proximal term plus the jerk penalty's diagonal.
             let mut v = rho * self.w2[c];
@@ -225,6 +253,7 @@ impl Workspace {
                 let rel = (c - 1) % (KINDS * n);
                 let k = (c - 1) / (KINDS * n);
                 if rel >= 2 * n {
+                    let pen = 2.0 * self.wj[rel - 2 * n] * big_n as f64;
                     let cnt = if k == 0 || k == big_n { 1.0 } else { 2.0 };
                     v += pen * cnt;
                     if k >= 1 {
@@ -242,11 +271,13 @@ impl Workspace {
         }
         // Linear term of the quadratic model of u^{-1/2} about u0.
         self.qv[0] += -0.5 * u0.powf(-1.5) - 0.75 * u0.powf(-2.5) * u0;
+    }
 
-        // ---- A, b ----
-        self.a.begin();
-        let mut row = 0;
-        // Boundary conditions (scaled by 1/qs).
+    /// Boundary conditions (scaled by 1/qs) from `row`; returns the next row.
+    fn boundary_rows(&mut self, mut row: usize) -> usize {
+        let n = self.nv;
+        let big_n = self.big_n;
+        let qs = self.qs;
         for kind in 0..3 {
             for j in 0..n {
                 let c = self.ix(0, kind, j);
@@ -263,7 +294,16 @@ impl Workspace {
                 row += 1;
             }
         }
-        // Exact integration of piecewise-constant jerk in normalised time.
+        row
+    }
+
+    /// Exact integration of piecewise-constant jerk in normalised time, from `row`; returns
+    /// the next row.
+    fn integration_rows(&mut self, mut row: usize) -> usize {
+        let n = self.nv;
+        let big_n = self.big_n;
+        let sigma = 1.0 / big_n as f64;
+        let qs = self.qs;
         for k in 0..big_n {
             for j in 0..n {
                 let (q0, v0, a0) = (self.ix(k, 0, j), self.ix(k, 1, j), self.ix(k, 2, j));
@@ -287,16 +327,25 @@ impl Workspace {
                 row += 1;
             }
         }
-        debug_assert_eq!(row, self.m_eq);
-        // Trust region on T.
+        row
+    }
+
+    /// Trust region on T (as bounds `t_lo ≤ u ≤ t_hi`), from `row`; returns the next row.
+    fn trust_rows(&mut self, mut row: usize, t_lo: f64, t_hi: f64) -> usize {
         self.a.push(row, 0, -1.0);
         self.b[row] = -t_lo;
         row += 1;
         self.a.push(row, 0, 1.0);
         self.b[row] = t_hi;
         row += 1;
-        debug_assert_eq!(row, self.r_pos);
-        // Position limits at interior knots.
+        row
+    }
+
+    /// Position limits at interior knots, from `row`; returns the next row.
+    fn position_rows(&mut self, mut row: usize) -> usize {
+        let n = self.nv;
+        let big_n = self.big_n;
+        let qs = self.qs;
         for k in 1..big_n {
             for j in 0..n {
                 let c = self.ix(k, 0, j);
@@ -309,11 +358,15 @@ impl Workspace {
                 row += 1;
             }
         }
-        debug_assert_eq!(row, self.r_vel);
-        // Velocity limits |v'| <= vmax T = vmax T_ref u^{-1/2}; the convex right-hand side is
-        // replaced by its tangent at u0 (conservative).
-        let g0 = u0.powf(-0.5);
-        let g1 = -0.5 * u0.powf(-1.5);
+        row
+    }
+
+    /// Velocity limits at interior knots, tangent `g0 + g1 (u - u0)` of `u^{-1/2}`, from `row`;
+    /// returns the next row.
+    fn knot_velocity_rows(&mut self, mut row: usize, u0: f64, g0: f64, g1: f64) -> usize {
+        let n = self.nv;
+        let big_n = self.big_n;
+        let tref = self.tref;
         for k in 1..big_n {
             for j in 0..n {
                 let c = self.ix(k, 1, j);
@@ -327,9 +380,49 @@ impl Workspace {
                 }
             }
         }
-        debug_assert_eq!(row, self.r_jerk);
-        // Jerk limits |Δa'| <= σ jmax T³ = σ jmax T_ref³ u^{-3/2}, convex right-hand side replaced
-        // by its tangent at u0 (conservative).
+        row
+    }
+
+    /// Velocity limits inside the intervals. With piecewise-constant jerk the velocity is
+    /// quadratic on each interval, v'(s) = v'_k + a'_k s + (a'_{k+1} - a'_k) s² / (2σ), and
+    /// peaks between the knots where the acceleration changes sign: a motion that rides its
+    /// velocity limit would cross it there by up to J h² / 8 with only the knot rows. The row
+    /// sits at that peak of the current iterate (the midpoint when there is none), the tangent
+    /// of the convex `max_s |v'(s)|` there; it moves with the iterate, the pattern does not.
+    /// From `row`; returns the next row.
+    fn interior_velocity_rows(&mut self, mut row: usize, u0: f64, g0: f64, g1: f64) -> usize {
+        let n = self.nv;
+        let big_n = self.big_n;
+        let sigma = 1.0 / big_n as f64;
+        let tref = self.tref;
+        for k in 0..big_n {
+            for j in 0..n {
+                let (cv, ca0, ca1) = (self.ix(k, 1, j), self.ix(k, 2, j), self.ix(k + 1, 2, j));
+                let s = inner_peak(self.z[ca0], self.z[ca1], sigma);
+                let (w0, w1) = (s - s * s / (2.0 * sigma), s * s / (2.0 * sigma));
+                let sc = 1.0 / (self.vmax[j] * tref);
+                let fac = self.vel_fac[k * n + j].min(self.vel_fac[(k + 1) * n + j]);
+                let vm = self.vmax[j] * fac * tref;
+                for sgn in [1.0, -1.0] {
+                    self.a.push(row, 0, -vm * g1 * sc);
+                    self.a.push(row, cv, sgn * sc);
+                    self.a.push(row, ca0, sgn * w0 * sc);
+                    self.a.push(row, ca1, sgn * w1 * sc);
+                    self.b[row] = vm * (g0 - g1 * u0) * sc;
+                    row += 1;
+                }
+            }
+        }
+        row
+    }
+
+    /// Jerk limits |Δa'| <= σ jmax T³ = σ jmax T_ref³ u^{-3/2}, convex right-hand side replaced
+    /// by its tangent at u0 (conservative). From `row`; returns the next row.
+    fn jerk_rows(&mut self, mut row: usize, u0: f64) -> usize {
+        let n = self.nv;
+        let big_n = self.big_n;
+        let sigma = 1.0 / big_n as f64;
+        let tref = self.tref;
         let h0 = u0.powf(-1.5);
         let h1 = -1.5 * u0.powf(-2.5);
         for k in 0..big_n {
@@ -346,9 +439,16 @@ impl Workspace {
                 }
             }
         }
-        debug_assert_eq!(row, self.r_tau);
-        // Torque limits, linearised: τ0 + J (z − z0), J by the chain rule through
-        // qd = v' √u / T_ref and qdd = a' u / T_ref² (bilinear in u: the main nonlinearity in T is gone).
+        row
+    }
+
+    /// Torque limits, linearised: τ0 + J (z − z0), J by the chain rule through
+    /// qd = v' √u / T_ref and qdd = a' u / T_ref² (bilinear in u: the main nonlinearity in T is
+    /// gone). From `row`; returns the next row.
+    fn torque_rows(&mut self, mut row: usize, u0: f64) -> usize {
+        let n = self.nv;
+        let big_n = self.big_n;
+        let tref = self.tref;
         let su = u0.sqrt();
         let nn = n * n;
         for k in 1..big_n {
@@ -388,8 +488,7 @@ impl Workspace {
                 }
             }
         }
-        debug_assert_eq!(row, self.m);
-        self.a.finish();
+        row
     }
 
     /// Physical-unit trajectory from the current iterate; the end states are snapped exactly.
@@ -491,6 +590,19 @@ pub(super) fn min_jerk_shape(big_n: usize) -> [Vec<f64>; 4] {
     v[big_n] = 0.0;
     a[big_n] = 0.0;
     [p, v, a, jerk]
+}
+
+/// Where in an interval of length `sigma` the velocity of a linear acceleration from `a0` to
+/// `a1` has its extremum: at the acceleration's sign change, or the midpoint when it keeps its
+/// sign (the knot rows bound a monotone velocity). Kept off the knots by 5 % of the interval, so
+/// that every coefficient of the row stays non-zero (a fixed sparsity pattern).
+pub(super) fn inner_peak(a0: f64, a1: f64, sigma: f64) -> f64 {
+    let s = if a0 * a1 < 0.0 {
+        sigma * a0 / (a0 - a1)
+    } else {
+        0.5 * sigma
+    };
+    s.clamp(0.05 * sigma, 0.95 * sigma)
 }
 
 #[cfg(test)]
