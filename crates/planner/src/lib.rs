@@ -110,14 +110,19 @@
 //! Below them: the [`Planner`] and its buffers (`planner.rs`), the request and result types
 //! (`io.rs`), the settings (`settings.rs`), the fixed tuning the stages share (`tuning.rs`), the
 //! model and its file (`model.rs`, [`file`](mod@file)) and the exact torque split ([`scaling`]).
+//! Beside the plan: the corrections applied to a training target ([`Planner::correct_target`],
+//! `targets.rs`), the planned [`Trajectory`] (`trajectory.rs`) and its resampling at a controller's
+//! rate (`resample.rs`), the ROS 2 FollowJointTrajectory goal and its YAML (`ros.rs`,
+//! `ros_yaml.rs`), what a model file was trained for ([`ModelInfo`], `info.rs`), the error type
+//! (`error.rs`) and thread CPU time ([`clock`]).
 //!
-//! ## Performance (IRB1100, m = 8500, 13 inputs, one thread; `cargo bench -p tomp-planner --bench plan`)
+//! ## Performance (IRB1100, m = 8500, 13 inputs, one thread; `cargo bench -p tomp-benches --bench plan`)
 //! Thread CPU time per plan, median / p99: 334 / 650 µs with k = 82 weight components (what the
 //! default tolerance keeps on real time-optimal data), against 670 µs / 1.43 ms uncompressed
 //! (181 GP outputs) in the same run; 145 / 353 µs on the bench's stand-in data, whose weights
 //! compress unusually well (k = 11). GP mean alone 265 µs (k = 82) vs 524 µs (uncompressed);
 //! novelty 5 µs (max of the kernel vector); decode 56 µs, RNEA at all 96 samples 60 µs.
-//! See `notes/bench-planner-2.md`.
+//! The workspace's `BENCHMARKS.md` lists the benchmarks and the commands that produce them.
 //!
 //! ## Example
 //! ```
