@@ -11,7 +11,15 @@
 //!   with the optimal planner (through [`chunked`]);
 //! - [`init`]: a working demo scenario for any serial arm from its URDF (`tomp init`);
 //! - [`train()`]: DMP³ encoding of every solved record, PCA compression of the weights and the
-//!   sparse-GP fit, giving a [`tomp_planner::TrainedModel`] (written with `tomp_planner::file`).
+//!   sparse-GP fit, giving a [`tomp_planner::TrainedModel`] (written with `tomp_planner::file`);
+//!   [`train_dataset`] trains from a dataset folder, and [`TargetLimits`] chooses whether the
+//!   training targets are brought within the robot's limits by the planner's corrections before
+//!   the final fit;
+//! - [`scenario`]: the sections the pipeline adds to the scenario file, query lists and the solve of
+//!   one record;
+//! - [`eval`]: a model against the optimal planner on fresh test queries, with the Ruckig
+//!   ([`ruckig`]) and TOPP-RA baselines; [`sweep`]: active learning against full enumeration;
+//! - [`progress`]: how the long stages report what they are doing to their caller.
 //!
 //! ## Training
 //! Every solved record \((x_i, q_i(t), \dot q_i(t), \ddot q_i(t), T_i)\) with
