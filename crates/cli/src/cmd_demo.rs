@@ -12,7 +12,7 @@ use std::path::{Path, PathBuf};
 use std::sync::atomic::AtomicBool;
 use std::time::Instant;
 use tomp_pipeline::eval::{self as peval, Eval, EvalOptions, evaluate};
-use tomp_pipeline::generation::{plan_generation, run_generation};
+use tomp_pipeline::ground_truth::{plan_generation, run_generation};
 use tomp_pipeline::scenario;
 use tomp_pipeline::sweep::{Entry, Sweep};
 use tomp_pipeline::{HyperparameterChoice, TargetLimits, TrainSettings, train_dataset};

@@ -5,7 +5,7 @@ use anyhow::{Context, Result, bail};
 use std::path::PathBuf;
 use std::sync::atomic::AtomicBool;
 use tomp_pipeline::dataset;
-use tomp_pipeline::generation::{plan_generation, run_generation};
+use tomp_pipeline::ground_truth::{plan_generation, run_generation};
 use tomp_pipeline::scenario;
 
 /// The examples at the end of `--help` (parsed by the CLI's tests).
