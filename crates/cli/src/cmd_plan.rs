@@ -238,7 +238,8 @@ pub fn run(a: &PlanArgs) -> Result<()> {
         Source::Learned => "learned".to_string(),
         Source::AtRest => "at rest (start = goal)".to_string(),
         Source::Optimal => format!(
-            "optimal (fallback: {})",
+            "optimal, its fast preset of {} intervals (fallback: {})",
+            planner.settings().fallback_settings.intervals,
             out.fallback_reason.as_deref().unwrap_or("?")
         ),
     };

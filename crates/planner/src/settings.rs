@@ -118,7 +118,10 @@ pub struct PlanSettings {
     #[serde(default)]
     pub fallback: Fallback,
     /// Settings of the optimal planner the fallback runs (the robot's nominal limits: keep
-    /// `torque_scale` 1). Default `tomp_optimal::Settings::default()`.
+    /// `torque_scale` 1). Default `tomp_optimal::Settings::default()`, the fast preset (32
+    /// intervals): about a third of the accurate preset's CPU time (median 20-42 ms against
+    /// 76-153 ms on random workspace motions of the fixture robots, BENCHMARKS.md), for motions up
+    /// to a few percent slower where the velocity limits bind.
     #[serde(default)]
     pub fallback_settings: tomp_optimal::Settings,
     /// A joint whose start and goal differ by at most this (rad, >= 0) stays exactly still; when
