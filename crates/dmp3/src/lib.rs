@@ -121,7 +121,7 @@
 //! acceleration, so it spreads over the motion). Details in the `limits` module source (its
 //! steps in `keep_within`).
 //!
-//! ## Round trip (the numbers the issue asks for)
+//! ## Round trip
 //! **Real time-optimal trajectories** (the primary test set: what the planner encodes): 1020
 //! torque-limited time-optimal trajectories of the IRB1100 from the tomp ground-truth dataset
 //! ("fixed" scenario, payloads 0-4 kg, 0.49-0.65 s, 4 ms samples, jerk limit 5000 rad/s³,
@@ -282,10 +282,10 @@
 //! | paper literal: eq. 9, exp. phase, x (g - y_init), gains in 1/s, no ridge, free end | 3.2e-2 (5.8e-2) | 17.8 (35) | 2.9e-2 | 0.22 | 7.7e5 |
 //!
 //! The decoder fit gives 18x smaller position errors and 20% smaller acceleration errors than
-//! eq. 9 (the issue's independent measurement: 5-10x); LWR is far behind. Without the end
+//! eq. 9 (an independent measurement found 5-10x); LWR is far behind. Without the end
 //! constraint even the decoder fit misses the end-state targets. The phase factor makes the
 //! weights 60x larger (the forcing is divided by a vanishing \(x\) near the end) and the fit
-//! worse; the paper-literal combination reproduces the 1e6-scale weights reported in `method.md`.
+//! worse; the paper-literal combination reproduces the 1e6-scale weights reported in the paper.
 //! The spatial factor only rescales each joint's weights (the decoded motion is identical) but
 //! divides by \(g - y_{init}\), which blows up or jumps sign for joints that barely move, so it is
 //! off. Linear and exponential phase fit equally well; linear is the default (the authors' choice,

@@ -197,7 +197,7 @@
 //!   of each other (`examples/sweep.rs`).
 //! - Jerk limit: on 20 IRB 1100 box-to-box queries the default 5000 rad/s³ costs 1.5 % of
 //!   duration against an unbounded jerk (2500 rad/s³: 5.8 %; 10 000 rad/s³ and above: no
-//!   measurable cost at `N = 32`, whose 9 ms steps already bound the jerk). method.md measured that
+//!   measurable cost at `N = 32`, whose 9 ms steps already bound the jerk). The DMP³ measurements found that
 //!   5000 rad/s³ brings the DMP³ acceleration miss from 24-65 % down to 7 %, so 5000 is the default.
 //!
 //! # Example

@@ -33,7 +33,7 @@ impl Default for OutputCompression {
     /// records (`examples/compression.rs`, 4000 random training records, m = 2000): k = 82 of
     /// 180; on 10,336 held-out records the compressed model deviates from the uncompressed one
     /// by 1.6e-3 weight spreads RMS, 78x below the GP's own error (0.126 spreads), and the
-    /// duration is unchanged. See `notes/bench-planner-2.md`.
+    /// duration is unchanged.
     fn default() -> Self {
         OutputCompression::Pca {
             tolerance: 3e-3,
