@@ -186,11 +186,12 @@
 //!   0.9 % (uniform grid, `N = 32`), several decoupled axes Ruckig's synchronised duration.
 //! - Against IPOPT on the same problem with the same exact-physics rule and a 1 kHz check of its
 //!   own result (`tools/ipopt_reference.py`, dynamics written independently in CasADi, `N = 96`,
-//!   no regulariser; `tools/compare_optimal.sh`): the default (`N = 32`, jerk penalty 1e-6) is
-//!   1.5 % longer on average and up to 4.6 % on long workspace motions (12 queries); most of
-//!   it is the coarse grid (the piecewise-constant jerk converges slowly in `N`) and the regulariser
-//!   (1e-6 to 1e-7 takes a third of it at `N = 32`). [`Settings::fine`] (`N = 80`, penalty
-//!   1e-8) comes within 0.05 % of IPOPT on average (0.18 % at most) at about 5x the CPU time.
+//!   no regulariser): on 24 random Panda workspace motions the accurate preset
+//!   ([`Settings::fine`], `N = 80`) is 0.12 % longer on average (0.36 % at most), the fast default
+//!   (`N = 32`) 3.1 % (4.4 %): on long motions that ride the velocity limits the uniform grid
+//!   cannot place the short jerk-limited ramps into the plateau. One joint alone at its velocity
+//!   limit: within 0.1 % of the closed form on every fixture robot (`tests/closed_form.rs`).
+//!   BENCHMARKS.md has every robot and the commands.
 //! - Cost: 1,000 random IRB 1100 queries (box to box and workspace-wide, 0-4 kg) with the
 //!   default settings: median 16 ms thread CPU per solve, p99 44 ms, 14 SQP iterations median.
 //! - Structured QP against Clarabel: 7.5x fewer instructions, durations within −0.006 … +0.012 %
