@@ -115,7 +115,7 @@
 //! by a recursion over the knots. A unit test solves every QP of several SQP runs with both
 //! solvers and compares solutions, objectives and multipliers.
 //!
-//! [`QpSolver::Clarabel`] solves the same QP (595 variables, 1922 rows) with Clarabel 0.11 and a
+//! [`QpSolver::Clarabel`] solves the same QP (595 variables, 2306 rows) with Clarabel 0.11 and a
 //! fixed sparsity pattern (the solver object and its symbolic factorisation are reused through
 //! `update_data`; no presolve, no equilibration).
 //!

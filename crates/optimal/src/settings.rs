@@ -15,7 +15,7 @@ pub enum QpSolver {
     /// Clarabel on the IRB 1100 sweep, durations within 0.013 % of it (measured, crate docs).
     #[default]
     Structured,
-    /// Clarabel 0.11 on the full sparse QP (595 variables, 1922 rows for 6 joints, `N = 32`).
+    /// Clarabel 0.11 on the full sparse QP (595 variables, 2306 rows for 6 joints, `N = 32`).
     Clarabel,
 }
 
