@@ -12,7 +12,8 @@
 //! status and CPU time (the input of `tools/ipopt_reference.py`); `ROBOT=ur5e` or `ROBOT=panda`
 //! solves the workspace set on that fixture robot instead of the IRB 1100; `SLOW_MS=x` prints every
 //! solve slower than x ms of CPU; `JERK_PENALTY`, `FRICTION_WINDOW` and `TOL_STEP` override
-//! those settings; `PRESET=fine` starts from `Settings::fine()` instead of the default.
+//! those settings (and `TORQUE_SCALE` the torque scale); `QUERIES=file.json` solves the queries
+//! of an `OUT_JSON` file instead of random ones; `PRESET=fine` starts from `Settings::fine()` instead of the default.
 #[path = "../benches/box_queries.rs"]
 mod box_queries;
 #[path = "common/cpu.rs"]
@@ -27,6 +28,29 @@ fn pct(v: &[f64], p: f64) -> f64 {
     let mut v = v.to_vec();
     v.sort_by(f64::total_cmp);
     v[((v.len() - 1) as f64 * p).round() as usize]
+}
+
+fn read_queries(path: &str) -> Vec<tomp_optimal::Query> {
+    let text = std::fs::read_to_string(path).expect("QUERIES file");
+    let rows: Vec<serde_json::Value> = serde_json::from_str(&text).expect("a JSON list");
+    let vec = |v: &serde_json::Value| -> Vec<f64> {
+        v.as_array()
+            .expect("a list")
+            .iter()
+            .map(|x| x.as_f64().expect("a number"))
+            .collect()
+    };
+    rows.iter()
+        .map(|r| {
+            let com = r.get("payload_com").map(vec).unwrap_or(vec![0.0; 3]);
+            tomp_optimal::Query {
+                q_start: vec(&r["q_start"]),
+                q_goal: vec(&r["q_goal"]),
+                payload_mass: r["payload_mass"].as_f64().expect("payload_mass"),
+                payload_com: [com[0], com[1], com[2]],
+            }
+        })
+        .collect()
 }
 
 fn main() {
@@ -59,6 +83,7 @@ fn main() {
         jerk_penalty: env("JERK_PENALTY", d.jerk_penalty),
         friction_window: env("FRICTION_WINDOW", d.friction_window),
         tol_step: env("TOL_STEP", d.tol_step),
+        torque_scale: env("TORQUE_SCALE", d.torque_scale),
         ..d
     };
     // ONLY=i solves query i alone (with VERBOSE_SQP=1 to watch its SQP).
@@ -66,7 +91,13 @@ fn main() {
     // ROBOT=ur5e|panda solves workspace queries on another fixture robot (default irb1100).
     let robot_name = std::env::var("ROBOT").unwrap_or_else(|_| "irb1100".into());
     let mut robot = box_queries::fixture(&robot_name).expect("ROBOT: irb1100 | ur5e | panda");
-    let queries = box_queries::queries(&robot.model, set, count, seed);
+    // QUERIES=file.json solves the queries of an OUT_JSON file instead (q_start, q_goal,
+    // payload_mass, payload_com of each), e.g. to re-solve the ones a run found slow.
+    let queries = match std::env::var("QUERIES") {
+        Ok(path) => read_queries(&path),
+        Err(_) => box_queries::queries(&robot.model, set, count, seed),
+    };
+    let count = queries.len();
     let mut ws = Workspace::new(robot.nv(), &settings);
     let mut status: BTreeMap<String, usize> = BTreeMap::new();
     let (mut cpu, mut iters, mut rows) = (vec![], vec![], vec![]);

@@ -11,7 +11,7 @@
 //! share one rank-one term), factors its banded block by a band Cholesky, eliminates the border
 //! by a scalar Schur complement, and solves twice (predictor and corrector).
 //!
-//! Why hand-written: the SQP's QPs (595 variables, 1922 rows for 6 joints and 32 intervals) have,
+//! Why hand-written: the SQP's QPs (595 variables, 2306 rows for 6 joints and 32 intervals) have,
 //! after the equality constraints are eliminated by a local (B-spline) null-space basis, a
 //! 175-variable normal matrix of half-bandwidth 18 plus the global time variable. A general
 //! sparse interior-point solver (Clarabel, measured: 99 % of the SQP time) factors the full

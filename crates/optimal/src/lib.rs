@@ -37,10 +37,9 @@
 //! replaces them by their tangents at the current `u_0`, which lie below them, so the linearised
 //! constraints are conservative. With piecewise-constant jerk the velocity is quadratic on each
 //! interval and peaks between the knots where the acceleration changes sign, by up to
-//! `J h² / 8` above the knot values; so each interval also bounds the velocity at that peak of
-//! the current iterate (`s* = σ a'_k / (a'_k - a'_{k+1})`, the midpoint when the acceleration
-//! keeps its sign), a row that moves with the iterate: without it a motion that rides its
-//! velocity limit failed the sampled check and cycled through its refinements. Torques are evaluated at the interior knots with
+//! `J h² / 8` above the knot values; so each interval also bounds the velocity at its midpoint,
+//! `v'_k + σ (3 a'_k + a'_{k+1}) / 8`, which leaves a quarter of that: without it a motion that
+//! rides its velocity limit failed the sampled check and cycled through its refinements. Torques are evaluated at the interior knots with
 //! `\dot q = v' \sqrt{u} / T_ref` and `\ddot q = a' u / T_ref^2`: the dominant term `M(q) a' u` is
 //! bilinear in `(a', u)` instead of `∝ 1/T²`, so the linear model of the torque is exact along
 //! pure time scaling. They are linearised with the analytic RNEA derivatives:

@@ -105,8 +105,7 @@ pub struct Workspace {
     r_t: usize,
     r_pos: usize,
     r_vel: usize,
-    /// First row of the velocity limits inside the intervals (at each interval's velocity
-    /// extremum of the current iterate).
+    /// First row of the velocity limits at the intervals' midpoints.
     r_vel_inner: usize,
     r_jerk: usize,
     r_tau: usize,

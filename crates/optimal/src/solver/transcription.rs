@@ -124,8 +124,7 @@ impl Workspace {
                 add((q1 - q0 - sigma * v0 - sigma * sigma * (a0 / 3.0 + a1 / 6.0)).abs() / qs);
                 let jr = (a1 - a0).abs() - sigma * self.jmax[j] * t * t * t;
                 add((jr / (sigma * self.jmax[j] * self.tref.powi(3))).max(0.0));
-                let s = inner_peak(a0, a1, sigma);
-                let vin = v0 + a0 * s + (a1 - a0) * s * s / (2.0 * sigma);
+                let vin = v0 + sigma * (0.375 * a0 + 0.125 * a1);
                 let fac = self.vel_fac[k * n + j].min(self.vel_fac[(k + 1) * n + j]);
                 let vv = vin.abs() - self.vmax[j] * fac * t;
                 add((vv / (self.vmax[j] * self.tref)).max(0.0));
@@ -386,9 +385,11 @@ impl Workspace {
     /// Velocity limits inside the intervals. With piecewise-constant jerk the velocity is
     /// quadratic on each interval, v'(s) = v'_k + a'_k s + (a'_{k+1} - a'_k) s² / (2σ), and
     /// peaks between the knots where the acceleration changes sign: a motion that rides its
-    /// velocity limit would cross it there by up to J h² / 8 with only the knot rows. The row
-    /// sits at that peak of the current iterate (the midpoint when there is none), the tangent
-    /// of the convex `max_s |v'(s)|` there; it moves with the iterate, the pattern does not.
+    /// velocity limit would cross it there by up to J h² / 8 with only the knot rows, by a
+    /// quarter of that with a row at each midpoint. A row at the peak of the current iterate
+    /// would be exact, but it moves with the iterate, and on a plateau, where the acceleration
+    /// flickers around zero, the SQP cycled between such rows; fixed rows converge, and the
+    /// sampled check tightens what they leave.
     /// From `row`; returns the next row.
     fn interior_velocity_rows(&mut self, mut row: usize, u0: f64, g0: f64, g1: f64) -> usize {
         let n = self.nv;
@@ -398,8 +399,8 @@ impl Workspace {
         for k in 0..big_n {
             for j in 0..n {
                 let (cv, ca0, ca1) = (self.ix(k, 1, j), self.ix(k, 2, j), self.ix(k + 1, 2, j));
-                let s = inner_peak(self.z[ca0], self.z[ca1], sigma);
-                let (w0, w1) = (s - s * s / (2.0 * sigma), s * s / (2.0 * sigma));
+                // v'(σ/2) = v'_k + σ (3 a'_k + a'_{k+1}) / 8.
+                let (w0, w1) = (0.375 * sigma, 0.125 * sigma);
                 let sc = 1.0 / (self.vmax[j] * tref);
                 let fac = self.vel_fac[k * n + j].min(self.vel_fac[(k + 1) * n + j]);
                 let vm = self.vmax[j] * fac * tref;
@@ -590,19 +591,6 @@ pub(super) fn min_jerk_shape(big_n: usize) -> [Vec<f64>; 4] {
     v[big_n] = 0.0;
     a[big_n] = 0.0;
     [p, v, a, jerk]
-}
-
-/// Where in an interval of length `sigma` the velocity of a linear acceleration from `a0` to
-/// `a1` has its extremum: at the acceleration's sign change, or the midpoint when it keeps its
-/// sign (the knot rows bound a monotone velocity). Kept off the knots by 5 % of the interval, so
-/// that every coefficient of the row stays non-zero (a fixed sparsity pattern).
-pub(super) fn inner_peak(a0: f64, a1: f64, sigma: f64) -> f64 {
-    let s = if a0 * a1 < 0.0 {
-        sigma * a0 / (a0 - a1)
-    } else {
-        0.5 * sigma
-    };
-    s.clamp(0.05 * sigma, 0.95 * sigma)
 }
 
 #[cfg(test)]
