@@ -119,8 +119,8 @@ pub struct PlanSettings {
     pub fallback: Fallback,
     /// Settings of the optimal planner the fallback runs (the robot's nominal limits: keep
     /// `torque_scale` 1). Default `tomp_optimal::Settings::default()`, the fast preset (32
-    /// intervals): about a third of the accurate preset's CPU time (median 20-42 ms against
-    /// 76-153 ms on random workspace motions of the fixture robots, BENCHMARKS.md), for motions up
+    /// intervals): about a third of the accurate preset's CPU time (median 21-35 ms against
+    /// 75-127 ms on random workspace motions of the fixture robots, BENCHMARKS.md), for motions up
     /// to a few percent slower where the velocity limits bind.
     #[serde(default)]
     pub fallback_settings: tomp_optimal::Settings,
