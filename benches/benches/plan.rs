@@ -28,7 +28,7 @@ use std::path::PathBuf;
 use tomp_pipeline::dataset::{DATASET_VERSION, Dataset, DatasetMeta, Record, status};
 use tomp_pipeline::{HyperparameterChoice, OutputCompression, TrainSettings, train};
 use tomp_planner::clock::thread_cpu_time;
-use tomp_planner::{PlanInput, PlanSettings, Planner, RobotSpec, TrainedModel};
+use tomp_planner::{PlanInput, PlanSettings, Planner, RobotDescription, TrainedModel};
 
 const IRB: &str = include_str!("../../fixtures/robots/irb1100_4_058.urdf");
 const DT: f64 = 0.004;
@@ -80,7 +80,7 @@ fn record(index: usize, a: &[f64], b: &[f64], mu: f64, gt: &mut GroundTruth) -> 
 }
 
 struct GroundTruth {
-    spec: RobotSpec,
+    spec: RobotDescription,
     full: tomp_dynamics::Model,
     rigid: tomp_dynamics::Model,
     data: tomp_dynamics::Data,
@@ -91,7 +91,7 @@ struct GroundTruth {
 
 impl GroundTruth {
     fn new() -> Self {
-        let spec = RobotSpec::from_urdf(IRB);
+        let spec = RobotDescription::from_urdf(IRB);
         let full = spec.build().unwrap();
         let mut rigid = full.clone();
         rigid.set_friction(tomp_dynamics::Friction::Off).unwrap();
@@ -197,7 +197,7 @@ fn model(tag: &str, compression: OutputCompression) -> TrainedModel {
     let t = std::time::Instant::now();
     let (m, rep) = train(
         &dataset(),
-        RobotSpec::from_urdf(IRB),
+        RobotDescription::from_urdf(IRB),
         "bench-standin",
         &settings,
     )

@@ -17,7 +17,7 @@ use tomp_pipeline::dataset::Dataset;
 use tomp_pipeline::{
     HyperparameterChoice, OutputCompression, TrainSettings, fit_output_basis, train,
 };
-use tomp_planner::RobotSpec;
+use tomp_planner::RobotDescription;
 
 fn main() -> Result<(), Box<dyn std::error::Error>> {
     let args: Vec<String> = std::env::args().collect();
@@ -29,7 +29,7 @@ fn main() -> Result<(), Box<dyn std::error::Error>> {
     let m: usize = args.get(3).map_or(Ok(2000), |s| s.parse())?;
     let ds = Dataset::open(&dir, false)?;
     let urdf = std::fs::read_to_string(dir.join("robot.urdf"))?;
-    let robot = RobotSpec::from_urdf(urdf);
+    let robot = RobotDescription::from_urdf(urdf);
     let dof = ds.meta.dof;
     let settings = TrainSettings::default();
     let dmp = tomp_dmp3::Dmp::new(settings.dmp)?;

@@ -27,7 +27,7 @@
 //! ```
 //! use tomp_pipeline::dataset::{Dataset, DatasetMeta, Record, status, DATASET_VERSION};
 //! use tomp_pipeline::{train, HyperparameterChoice, TrainSettings};
-//! use tomp_planner::{PlanInput, Planner, RobotSpec};
+//! use tomp_planner::{PlanInput, Planner, RobotDescription};
 //!
 //! // A one-joint pendulum and a toy ground truth: quintic rest-to-rest motions whose
 //! // duration grows with the distance.
@@ -63,7 +63,7 @@
 //!     hyper: HyperparameterChoice::Fixed(tomp_sgpr::Hyperparameters::isotropic(3, 2.0, 1.0, 1e-4)),
 //!     ..TrainSettings::default()
 //! };
-//! let (model, report) = train(&Dataset { meta, records }, RobotSpec::from_urdf(urdf), "doc", &settings)?;
+//! let (model, report) = train(&Dataset { meta, records }, RobotDescription::from_urdf(urdf), "doc", &settings)?;
 //! assert_eq!(report.n, 6);
 //! let planner = Planner::from_trained(model)?;
 //! let out = planner.plan(&PlanInput::new(vec![-0.8], vec![0.9], 0.5))?;

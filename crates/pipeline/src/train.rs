@@ -9,7 +9,7 @@ use rayon::prelude::*;
 use serde::{Deserialize, Serialize};
 use std::time::Instant;
 use tomp_dmp3::{DecodeOptions, Demo, Dmp};
-use tomp_planner::{OutputBasis, RobotSpec, TrainedModel};
+use tomp_planner::{OutputBasis, RobotDescription, TrainedModel};
 mod compression;
 
 use compression::compress_in;
@@ -604,7 +604,7 @@ fn choose_hyperparameters(
 /// y = (weights, T_f). Failed solves are skipped (counted in the report).
 pub fn train(
     dataset: &Dataset,
-    robot: RobotSpec,
+    robot: RobotDescription,
     scenario: &str,
     settings: &TrainSettings,
 ) -> Result<(TrainedModel, TrainReport), PipelineError> {
@@ -615,7 +615,7 @@ pub fn train(
 /// and `GP fit` (one unit each).
 pub fn train_with_progress(
     dataset: &Dataset,
-    robot: RobotSpec,
+    robot: RobotDescription,
     scenario: &str,
     settings: &TrainSettings,
     progress: &dyn crate::Progress,

@@ -4,11 +4,11 @@ use crate::dataset::Dataset;
 use crate::error::{Context, Result, bail};
 use crate::{TrainReport, TrainSettings, train_with_progress};
 use std::path::Path;
-use tomp_planner::{RobotSpec, TrainedModel};
+use tomp_planner::{RobotDescription, TrainedModel};
 
 /// Opens a complete dataset folder and the robot it was generated for (its `robot.urdf`,
 /// checked against the hash in `dataset.json`).
-pub fn open_with_robot(dir: &Path) -> Result<(Dataset, RobotSpec)> {
+pub fn open_with_robot(dir: &Path) -> Result<(Dataset, RobotDescription)> {
     let ds =
         Dataset::open(dir, true).with_context(|| format!("opening dataset {}", dir.display()))?;
     let urdf_path = dir.join("robot.urdf");
@@ -25,7 +25,7 @@ pub fn open_with_robot(dir: &Path) -> Result<(Dataset, RobotSpec)> {
         .get("payload_com_m")
         .and_then(|v| serde_json::from_value::<[f64; 3]>(v.clone()).ok())
         .unwrap_or([0.0; 3]);
-    let robot = RobotSpec {
+    let robot = RobotDescription {
         urdf,
         base: g.get("base").and_then(|v| v.as_str()).map(String::from),
         tip: g.get("tip").and_then(|v| v.as_str()).map(String::from),

@@ -7,7 +7,7 @@ mod common;
 use common::*;
 use tomp_pipeline::{OutputCompression, TrainSettings, train};
 use tomp_planner::file::{self, FileError};
-use tomp_planner::{PlanError, Planner, RobotSpec, TrainedModel};
+use tomp_planner::{PlanError, Planner, RobotDescription, TrainedModel};
 
 fn train_with(compression: OutputCompression) -> (TrainedModel, tomp_pipeline::TrainReport) {
     train_noise(compression, 1e-5)
@@ -25,7 +25,7 @@ fn train_noise(
         )),
         ..settings()
     };
-    train(&dataset(6, 1), RobotSpec::from_urdf(IRB), "test", &s).expect("train")
+    train(&dataset(6, 1), RobotDescription::from_urdf(IRB), "test", &s).expect("train")
 }
 
 /// Per-output spread of the uncompressed predictions over the test queries (the scale the
@@ -267,7 +267,7 @@ fn components_in_the_acceleration_metric_keep_the_acceleration_closer() {
         ..settings()
     };
     let ds = dataset(6, 1);
-    let fit = |metric| train(&ds, RobotSpec::from_urdf(IRB), "test", &s(metric)).unwrap();
+    let fit = |metric| train(&ds, RobotDescription::from_urdf(IRB), "test", &s(metric)).unwrap();
     let (full, _) = train_with(OutputCompression::None);
     let (w, rw) = fit(CompressionMetric::Weights);
     let (a, ra) = fit(CompressionMetric::Acceleration);

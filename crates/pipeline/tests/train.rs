@@ -4,7 +4,7 @@
 mod common;
 
 use common::*;
-use tomp_planner::{PlanError, Planner, RobotSpec, TrainedModel};
+use tomp_planner::{PlanError, Planner, RobotDescription, TrainedModel};
 
 #[test]
 fn training_report_is_sane() {
@@ -49,7 +49,7 @@ fn optimised_hyperparameters_train_a_working_model() {
         ..tomp_pipeline::TrainSettings::default()
     };
     let (model, rep) =
-        tomp_pipeline::train(&ds, RobotSpec::from_urdf(IRB), "opt", &settings).unwrap();
+        tomp_pipeline::train(&ds, RobotDescription::from_urdf(IRB), "opt", &settings).unwrap();
     assert_eq!(rep.m, 50);
     assert!(rep.hyper_objective.is_some());
     eprintln!("hyperparameter optimisation: {:?}", rep.hyper_status);
@@ -64,14 +64,14 @@ fn optimised_hyperparameters_train_a_working_model() {
         ..tomp_pipeline::TrainSettings::default()
     };
     assert!(matches!(
-        tomp_pipeline::train(&ds, RobotSpec::from_urdf(IRB), "x", &bad),
+        tomp_pipeline::train(&ds, RobotDescription::from_urdf(IRB), "x", &bad),
         Err(tomp_pipeline::PipelineError::Setting { .. })
     ));
     // A dataset for another number of joints is refused.
     assert!(matches!(
         tomp_pipeline::train(
             &ds,
-            RobotSpec::from_urdf(UR5E).clone(),
+            RobotDescription::from_urdf(UR5E).clone(),
             "x",
             &common::settings()
         )
@@ -176,8 +176,8 @@ fn targets_over_the_limits_are_corrected_before_the_fit() {
         },
         ..settings()
     };
-    let (plain, rep_off) = train(&ds, RobotSpec::from_urdf(IRB), "test", &off).unwrap();
-    let (kept, rep) = train(&ds, RobotSpec::from_urdf(IRB), "test", &on).unwrap();
+    let (plain, rep_off) = train(&ds, RobotDescription::from_urdf(IRB), "test", &off).unwrap();
+    let (kept, rep) = train(&ds, RobotDescription::from_urdf(IRB), "test", &on).unwrap();
     assert!(rep_off.targets.is_none());
     let t = rep.targets.expect("a target report");
     let n = rep.n;

@@ -44,7 +44,7 @@ impl PlanInput {
 
 /// The payload of a request, as given: its centre of mass and inertia default to the model's
 /// (where the training data had the payload: a point mass at
-/// [`crate::RobotSpec::payload_com`]), which [`PlanPayload::resolve`] fills in.
+/// [`crate::RobotDescription::payload_com`]), which [`PlanPayload::resolve`] fills in.
 #[derive(Clone, Copy, Debug, Default, PartialEq, Serialize, Deserialize)]
 pub struct PlanPayload {
     /// Mass (kg).

@@ -172,7 +172,7 @@ pub use error::PlanError;
 pub use file::ModelHeader;
 pub use info::{InputInfo, ModelInfo};
 pub use io::{PlanInput, PlanOutput, PlanPayload, PlanWork, Source, Warnings};
-pub use model::{OutputBasis, RobotSpec, TrainedModel, fixed_inputs, input_name};
+pub use model::{OutputBasis, RobotDescription, TrainedModel, fixed_inputs, input_name};
 pub use planner::Planner;
 pub use resample::{MAX_RESAMPLE_RATE_HZ, check_rate};
 pub use ros::{FollowJointTrajectoryGoal, JointTrajectory, JointTrajectoryPoint, RosDuration};

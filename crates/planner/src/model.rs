@@ -9,7 +9,7 @@ use tomp_dynamics::{ChainSpec, Model, Payload};
 /// The robot a model is trained for: the URDF text itself (so a model file is self-contained),
 /// the chain and where the payload sits.
 #[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
-pub struct RobotSpec {
+pub struct RobotDescription {
     /// URDF XML text.
     pub urdf: String,
     /// Base link of the chain (`None`: the URDF's root link).
@@ -21,7 +21,7 @@ pub struct RobotSpec {
     pub payload_com: [f64; 3],
 }
 
-impl RobotSpec {
+impl RobotDescription {
     /// A robot from URDF text with the default chain and the payload at the tip-link origin.
     pub fn from_urdf(urdf: impl Into<String>) -> Self {
         Self {
@@ -41,7 +41,7 @@ impl RobotSpec {
         Ok(Model::from_urdf_str_with(&self.urdf, &spec)?)
     }
 
-    /// The point-mass payload of `mass` kg at [`RobotSpec::payload_com`].
+    /// The point-mass payload of `mass` kg at [`RobotDescription::payload_com`].
     pub fn payload(&self, mass: f64) -> Payload {
         let c = self.payload_com;
         Payload::point_mass(mass, nalgebra::Vector3::new(c[0], c[1], c[2]))
@@ -125,7 +125,7 @@ impl OutputBasis {
 #[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
 pub struct TrainedModel {
     /// The robot (URDF text, chain, payload convention).
-    pub robot: RobotSpec,
+    pub robot: RobotDescription,
     /// Robot name from the URDF.
     pub robot_name: String,
     /// Scenario name of the training data.

@@ -16,7 +16,7 @@ use rand_chacha::ChaCha8Rng;
 use std::sync::OnceLock;
 use tomp_pipeline::dataset::{DATASET_VERSION, Dataset, DatasetMeta, Record, status};
 use tomp_pipeline::{HyperparameterChoice, TrainReport, TrainSettings, train};
-use tomp_planner::{RobotSpec, TrainedModel};
+use tomp_planner::{RobotDescription, TrainedModel};
 
 pub fn quintic_record(index: usize, a: &[f64], b: &[f64], mu: f64) -> Record {
     quintic_record_in(index, a, b, mu, duration(a, b, mu))
@@ -113,7 +113,7 @@ pub fn trained() -> &'static (TrainedModel, TrainReport) {
     M.get_or_init(|| {
         train(
             &dataset(6, 1),
-            RobotSpec::from_urdf(IRB),
+            RobotDescription::from_urdf(IRB),
             "test",
             &settings(),
         )
@@ -183,7 +183,7 @@ pub fn pendulum() -> (TrainedModel, TrainReport) {
     };
     train(
         &Dataset { meta, records },
-        RobotSpec::from_urdf(PENDULUM),
+        RobotDescription::from_urdf(PENDULUM),
         "doc",
         &settings,
     )

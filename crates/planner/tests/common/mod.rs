@@ -7,7 +7,7 @@ use rand::{Rng, SeedableRng};
 use rand_chacha::ChaCha8Rng;
 use std::sync::OnceLock;
 use tomp_dynamics::{Data, Model};
-use tomp_planner::{RobotSpec, TrainedModel};
+use tomp_planner::{RobotDescription, TrainedModel};
 
 pub const IRB: &str = include_str!("../../../../fixtures/robots/irb1100_4_058.urdf");
 pub const UR5E: &str = include_str!("../../../../fixtures/robots/ur5e.urdf");
@@ -82,7 +82,7 @@ pub fn payload_of(q: &tomp_planner::PlanInput) -> tomp_dynamics::Payload {
     let c = q
         .payload
         .com
-        .unwrap_or(RobotSpec::from_urdf(IRB).payload_com);
+        .unwrap_or(RobotDescription::from_urdf(IRB).payload_com);
     let [xx, yy, zz, xy, xz, yz] = q.payload.inertia.unwrap_or([0.0; 6]);
     tomp_dynamics::Payload {
         mass: q.payload.mass,
