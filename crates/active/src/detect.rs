@@ -18,7 +18,7 @@
 //!   an arm's comfortable postures).
 
 use crate::error::ActiveError;
-use crate::scenario::IkSolver;
+use crate::ik_choice::IkSolver;
 use nalgebra::{DMatrix, Isometry3};
 use rand::{Rng, SeedableRng};
 use rand_chacha::ChaCha8Rng;

@@ -73,17 +73,17 @@
 //! | observed | 25 | 48.0% | 60.0% | 40.0% |
 //! | observed | 40 | 40.0% | 50.0% | 22.5% |
 //!
-//! On the paper pools (tests/pools.rs, `l = 0.5` rad on every joint): share of chosen poses on the faces
+//! On the paper pools (tomp-pipeline tests/pools.rs, `l = 0.5` rad on every joint): share of chosen poses on the faces
 //! of the box grid, 4.1 pool (64, 87.5% on faces), s = 31: MI 87.1%, entropy 90.3%, random 90.3%;
 //! 4.2 pool (1225, 69.4% on faces), s = 70: MI 62.9%, entropy 92.9%, random 74.3%.
 //!
-//! ## Pools (modules [`scenario`], [`pools`])
+//! ## Pools (modules [`region`], [`ik_choice`], [`task`], [`pools`])
 //!
-//! A [`Scenario`] (TOML, sections `[robot]`, `[[regions]]`, `[selection]`, `[payloads]`; other sections
-//! are left to other stages) lists regions: axis-aligned boxes (centre or corner, edge lengths, grid
-//! points per axis, faces included) with a set of tool orientations (a base orientation, optionally
-//! tilted about the base X and Y axes, `R = R_y(b) R_x(a) R_0`). Every pose goes through the inverse
-//! kinematics the scenario names (`[robot] ik`: analytic OPW or UR of `tomp-dynamics` with one fixed
+//! A [`PoolTask`] (what a scenario file of `tomp-pipeline` converts into) lists regions
+//! ([`RegionSpec`]): axis-aligned boxes (centre or corner, edge lengths, grid points per axis, faces
+//! included) with a set of tool orientations (a base orientation, optionally tilted about the base X
+//! and Y axes, `R = R_y(b) R_x(a) R_0`). Every pose goes through the inverse kinematics the task names
+//! ([`IkSolver`]: analytic OPW or UR of `tomp-dynamics` with one fixed
 //! [`ik::Configuration`](tomp_dynamics::ik::Configuration), assumption 3 of the paper, or damped least
 //! squares continued from a seed for any chain, with held joints as the redundancy parameter;
 //! [`PoseSolver`]). Unreachable poses and poses whose solution violates a joint limit are left
@@ -126,22 +126,26 @@
 
 pub mod detect;
 pub mod error;
+pub mod ik_choice;
 pub mod pools;
 #[cfg(doctest)]
 #[doc = include_str!("../README.md")]
 mod readme {}
-pub mod scenario;
+pub mod region;
 pub mod select;
+pub mod task;
 
 pub use detect::{IkDetection, SeedChoice, detect_ik, find_seed};
 pub use error::ActiveError;
+pub use ik_choice::{ConfigSpec, ElbowSpec, IkSolver, NumericSpec, ShoulderSpec, WristSpec};
 pub use pools::{
     ChosenFile, ChosenRegion, JointVector, KernelRecord, PoolFile, PoseOutcome, PoseRecord,
     PoseSolver, RegionPool, RejectReason, Rejection, RobotRecord, build_pools, build_pools_as,
     build_region_pool, select_pools,
 };
-pub use scenario::{IkSolver, NumericSpec, RobotSpec, Scenario, SelectionConfig};
+pub use region::{Combine, GridPose, OrientationSpec, RegionSpec};
 pub use select::{
     Method, Selection, SelectionSettings, VarianceKind, select, select_entropy, select_mi,
     select_mi_naive, select_random,
 };
+pub use task::{PoolTask, SelectionConfig};

@@ -8,8 +8,10 @@
 
 use crate::detect::find_seed;
 use crate::error::ActiveError;
-use crate::scenario::{ConfigSpec, IkSolver, RegionSpec, Scenario, SelectionConfig};
+use crate::ik_choice::{ConfigSpec, IkSolver};
+use crate::region::RegionSpec;
 use crate::select::{Method, SelectionSettings, VarianceKind, select};
+use crate::task::{PoolTask, SelectionConfig};
 use nalgebra::{Isometry3, Quaternion, Translation3, UnitQuaternion};
 use serde::de::DeserializeOwned;
 use serde::{Deserialize, Serialize};
@@ -193,9 +195,11 @@ pub enum PoseSolver {
 }
 
 impl PoseSolver {
-    /// The solver the scenario's `[robot]` names, for `model` (the URDF the scenario names).
-    pub fn new(scenario: &Scenario, model: &Model) -> Result<Self, ActiveError> {
-        let robot = &scenario.robot;
+    /// The solver the task names (a scenario's `[robot]`), for `model` (the URDF the scenario
+    /// names).
+    pub fn new(task: impl Into<PoolTask>, model: &Model) -> Result<Self, ActiveError> {
+        let task = task.into();
+        let robot = &task;
         let config = robot.configuration.to_ik();
         let bad = |reason: String| ActiveError::InvalidScenario {
             context: "robot".into(),
@@ -264,7 +268,7 @@ impl PoseSolver {
                 let seed = match &n.seed {
                     Some(s) => s.clone(),
                     None => {
-                        let first = scenario.regions.first().ok_or_else(|| {
+                        let first = task.regions.first().ok_or_else(|| {
                             bad("numeric.seed: no seed and no [[regions]] to find one at".into())
                         })?;
                         find_seed(model, &first.centre_pose(), &locked, n.position_tolerance)
@@ -544,31 +548,32 @@ fn too_many(nv: usize) -> ActiveError {
 /// loaded by the caller; `urdf_label` is recorded as given), with `[f64; 6]` joint vectors (an error for
 /// a robot without exactly six joints; see [`build_pools_as`]).
 pub fn build_pools(
-    scenario: &Scenario,
+    task: impl Into<PoolTask>,
     model: &Model,
     urdf_label: &str,
 ) -> Result<PoolFile, ActiveError> {
-    build_pools_as::<[f64; 6]>(scenario, model, urdf_label)
+    build_pools_as::<[f64; 6]>(task, model, urdf_label)
 }
 
 /// [`build_pools`] with any joint vector type (`Vec<f64>`: any joint count). The numeric solver starts
 /// each region after the first from the first region's centre solution.
 pub fn build_pools_as<Q: JointVector>(
-    scenario: &Scenario,
+    task: impl Into<PoolTask>,
     model: &Model,
     urdf_label: &str,
 ) -> Result<PoolFile<Q>, ActiveError> {
-    scenario.validate()?;
+    let task = task.into();
+    task.validate()?;
     if Q::from_slice(&vec![0.0; model.nv]).is_none() {
         return Err(too_many(model.nv));
     }
-    let mut solver = PoseSolver::new(scenario, model)?;
-    if scenario.selection.length_scales.len() != model.nv {
+    let mut solver = PoseSolver::new(&task, model)?;
+    if task.selection.length_scales.len() != model.nv {
         return Err(ActiveError::InvalidScenario {
             context: "selection.length_scales".into(),
             reason: format!(
                 "{} entries, the robot has {} joints",
-                scenario.selection.length_scales.len(),
+                task.selection.length_scales.len(),
                 model.nv
             ),
         });
@@ -576,25 +581,25 @@ pub fn build_pools_as<Q: JointVector>(
     // With `continuous_regions`, every region after the first is made continuous with the first one's
     // centre solution, so that a joint with a range over one turn (UR: ±2π on every joint) does not
     // take the long way round between the boxes.
-    let mut regions: Vec<RegionPool<Q>> = Vec::with_capacity(scenario.regions.len());
+    let mut regions: Vec<RegionPool<Q>> = Vec::with_capacity(task.regions.len());
     let mut first_centre: Option<Vec<f64>> = None;
-    for r in &scenario.regions {
+    for r in &task.regions {
         let pool = build_region_pool(r, &mut solver, first_centre.as_deref())?;
-        if first_centre.is_none() && scenario.robot.continuous_regions {
+        if first_centre.is_none() && task.continuous_regions {
             first_centre = centre_solution(r, &mut solver)?;
         }
         regions.push(pool);
     }
     Ok(PoolFile {
-        scenario: scenario.name.clone(),
+        scenario: task.name.clone(),
         robot: RobotRecord {
             name: model.name.clone(),
             urdf: urdf_label.to_string(),
             joint_names: model.joint_names.clone(),
-            ik: scenario.robot.ik,
-            configuration: scenario.robot.configuration,
+            ik: task.ik,
+            configuration: task.configuration,
         },
-        selection: scenario.selection.clone(),
+        selection: task.selection,
         regions,
     })
 }

@@ -2,10 +2,9 @@
 
 use anyhow::{Context, Result, bail};
 use std::path::{Path, PathBuf};
-use tomp_active::{
-    ChosenFile, Method, PoolFile, RejectReason, Scenario, build_pools_as, select_pools,
-};
+use tomp_active::{ChosenFile, Method, PoolFile, RejectReason, build_pools_as, select_pools};
 use tomp_dynamics::{ChainSpec, Model};
+use tomp_pipeline::scenario::Scenario;
 
 /// The examples at the end of `--help` (parsed by the CLI's tests).
 const SAMPLE_EXAMPLES: &str =

@@ -33,16 +33,16 @@
 //! With `--payload-max` the cell must hold 1.5 times that payload statically.
 
 use crate::error::{Context, PipelineError, Result, bail};
-use crate::scenario::PipelineFile;
+use crate::scenario::{PayloadSpec, PipelineFile, RobotFile, Scenario};
 use tomp_active::detect::{
     self, GOOD_CONDITIONING, IkDetection, SeedChoice, conditioning, free_joints, limit_margin,
 };
-use tomp_active::scenario::{
-    Combine, ConfigSpec, ElbowSpec, NumericSpec, OrientationSpec, PayloadSpec, RegionSpec,
-    RobotSpec, ShoulderSpec, WristSpec,
-};
 use tomp_active::select::VarianceKind;
-use tomp_active::{IkSolver, RejectReason, Scenario, SelectionConfig, build_pools_as};
+use tomp_active::{
+    Combine, ConfigSpec, ElbowSpec, NumericSpec, OrientationSpec, RegionSpec, ShoulderSpec,
+    WristSpec,
+};
+use tomp_active::{IkSolver, RejectReason, SelectionConfig, build_pools_as};
 use tomp_dynamics::ik::{Configuration, Elbow, Shoulder, Wrist};
 use tomp_dynamics::{ChainSpec, Data, DynamicsError, JointKind, Model, Payload, gravity};
 

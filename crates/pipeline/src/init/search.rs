@@ -84,7 +84,7 @@ impl Search<'_> {
         Scenario {
             name: "init".into(),
             description: String::new(),
-            robot: RobotSpec {
+            robot: RobotFile {
                 urdf: self.opts.urdf_label.clone(),
                 base: self.opts.base.clone(),
                 tip: self.opts.tip.clone(),

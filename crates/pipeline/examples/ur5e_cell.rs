@@ -2,12 +2,13 @@
 //! of each box are reachable within limits, and the smallest distances to the three singularities and
 //! to the joint limits over the pools (the numbers quoted in fixtures/scenarios/ur5e.toml).
 //!
-//! Run: `cargo run --release -p tomp-active --example ur5e_cell [-- SCENARIO]` (default
+//! Run: `cargo run --release -p tomp-pipeline --example ur5e_cell [-- SCENARIO]` (default
 //! fixtures/scenarios/ur5e.toml).
 
-use tomp_active::{Scenario, build_pools};
+use tomp_active::build_pools;
 use tomp_dynamics::ik::{Configuration, UrParameters};
 use tomp_dynamics::{ChainSpec, Model};
+use tomp_pipeline::scenario::Scenario;
 
 fn main() {
     let root = std::path::PathBuf::from(env!("CARGO_MANIFEST_DIR")).join("../..");
@@ -25,18 +26,18 @@ fn main() {
     let p = UrParameters::from_model(&model).unwrap();
     println!("{} ({}): {p:?}", sc.name, model.name);
     for config in Configuration::ALL {
-        sc.robot.configuration = tomp_active::scenario::ConfigSpec {
+        sc.robot.configuration = tomp_active::ConfigSpec {
             shoulder: match config.shoulder {
-                tomp_dynamics::ik::Shoulder::Front => tomp_active::scenario::ShoulderSpec::Front,
-                tomp_dynamics::ik::Shoulder::Back => tomp_active::scenario::ShoulderSpec::Back,
+                tomp_dynamics::ik::Shoulder::Front => tomp_active::ShoulderSpec::Front,
+                tomp_dynamics::ik::Shoulder::Back => tomp_active::ShoulderSpec::Back,
             },
             elbow: match config.elbow {
-                tomp_dynamics::ik::Elbow::Up => tomp_active::scenario::ElbowSpec::Up,
-                tomp_dynamics::ik::Elbow::Down => tomp_active::scenario::ElbowSpec::Down,
+                tomp_dynamics::ik::Elbow::Up => tomp_active::ElbowSpec::Up,
+                tomp_dynamics::ik::Elbow::Down => tomp_active::ElbowSpec::Down,
             },
             wrist: match config.wrist {
-                tomp_dynamics::ik::Wrist::NoFlip => tomp_active::scenario::WristSpec::NoFlip,
-                tomp_dynamics::ik::Wrist::Flip => tomp_active::scenario::WristSpec::Flip,
+                tomp_dynamics::ik::Wrist::NoFlip => tomp_active::WristSpec::NoFlip,
+                tomp_dynamics::ik::Wrist::Flip => tomp_active::WristSpec::Flip,
             },
         };
         print!("{config:?}:");

@@ -2,8 +2,9 @@
 //! cell, and the 7-joint fixture's numeric pools hold their redundancy parameter and reproduce every pose.
 
 use std::path::PathBuf;
-use tomp_active::{IkSolver, PoolFile, Scenario, build_pools, build_pools_as};
+use tomp_active::{IkSolver, PoolFile, build_pools, build_pools_as};
 use tomp_dynamics::{Data, Model, tool_pose};
+use tomp_pipeline::scenario::Scenario;
 
 fn load(name: &str) -> (Scenario, Model) {
     let path = PathBuf::from(env!("CARGO_MANIFEST_DIR"))

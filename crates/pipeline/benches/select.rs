@@ -3,12 +3,13 @@
 //! entropy and random (entropy shares MI's numerator updates but needs no precision matrix, so MI minus
 //! entropy is the cost of the precision matrix). Plus fast vs naive MI on 60 members of the same pool.
 //!
-//! Run: `CARGO_TARGET_DIR=/work/targets/active cargo bench -p tomp-active --bench select`
+//! Run: `cargo bench -p tomp-pipeline --bench select`
 
 use criterion::{BenchmarkId, Criterion, criterion_group, criterion_main};
 use std::hint::black_box;
-use tomp_active::{Method, Scenario, build_pools, select, select_mi, select_mi_naive};
+use tomp_active::{Method, build_pools, select, select_mi, select_mi_naive};
 use tomp_dynamics::Model;
+use tomp_pipeline::scenario::Scenario;
 
 fn pool() -> (Vec<[f64; 6]>, tomp_active::SelectionSettings) {
     let path = std::path::PathBuf::from(env!("CARGO_MANIFEST_DIR"))

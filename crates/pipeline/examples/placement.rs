@@ -7,12 +7,13 @@
 //! 180 deg in axes 4 and 6), the largest wrist-centre distance from axis 2 relative to the reach, and the
 //! joint spans. Placements with rejections or beyond 95% of the reach are skipped in the survey.
 //!
-//! Run: `cargo run --release -p tomp-active --example placement [-- X Y Z]`
+//! Run: `cargo run --release -p tomp-pipeline --example placement [-- X Y Z]`
 
 use nalgebra::Vector3;
-use tomp_active::{PoseSolver, RegionPool, Scenario, build_region_pool};
+use tomp_active::{PoseSolver, RegionPool, build_region_pool};
 use tomp_dynamics::Model;
 use tomp_dynamics::ik::OpwParameters;
+use tomp_pipeline::scenario::Scenario;
 
 struct Row {
     centre: [f64; 3],

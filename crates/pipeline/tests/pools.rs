@@ -3,11 +3,12 @@
 
 use std::path::PathBuf;
 use tomp_active::{
-    Method, PoolFile, PoseSolver, RegionPool, RejectReason, Scenario, build_pools,
-    build_region_pool, select_pools,
+    Method, PoolFile, PoseSolver, RegionPool, RejectReason, build_pools, build_region_pool,
+    select_pools,
 };
 use tomp_dynamics::Model;
 use tomp_dynamics::ik::OpwParameters;
+use tomp_pipeline::scenario::Scenario;
 
 fn root() -> PathBuf {
     PathBuf::from(env!("CARGO_MANIFEST_DIR")).join("../..")
