@@ -60,9 +60,14 @@ fn model() -> &'static TrainedModel {
     static M: OnceLock<TrainedModel> = OnceLock::new();
     M.get_or_init(|| {
         let s = settings(InputTolerance::default().joint);
-        train(&held_axis_dataset(), RobotDescription::from_urdf(IRB), "held", &s)
-            .expect("train")
-            .0
+        train(
+            &held_axis_dataset(),
+            RobotDescription::from_urdf(IRB),
+            "held",
+            &s,
+        )
+        .expect("train")
+        .0
     })
 }
 
@@ -184,7 +189,13 @@ fn without_the_tolerance_the_same_noise_is_refused() {
     // treats the held axis as an input standardised by its 1e-17 spread, and refuses a start
     // 1e-6 rad off it, as the models before the tolerance did.
     let s = settings(1e-20);
-    let (m, _) = train(&held_axis_dataset(), RobotDescription::from_urdf(IRB), "held", &s).unwrap();
+    let (m, _) = train(
+        &held_axis_dataset(),
+        RobotDescription::from_urdf(IRB),
+        "held",
+        &s,
+    )
+    .unwrap();
     assert!(m.fixed_inputs().iter().all(|f| !f));
     let p = planner(&m);
     let mut x = held_queries(&m, 1, 9)[0].clone();
