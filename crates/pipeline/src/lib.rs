@@ -4,6 +4,8 @@
 //! functions that return typed, serialisable results and print nothing (the `tomp` binary adds
 //! the progress bars, tables and plots):
 //!
+//! - [`scenario`]: the scenario file (TOML: robot, regions, selection, payloads and the pipeline's
+//!   sections), read and checked, and loaded with its robot and pools;
 //! - [`dataset`], [`npy`]: the ground-truth dataset on disk (chunks of `.npy` arrays);
 //! - [`chunked`]: chunked, resumable, shardable generation of records by any solver (which chunks a
 //!   shard still lacks, solved in parallel, each written atomically);
