@@ -4,6 +4,8 @@
 //! functions that return typed, serialisable results and print nothing (the `tomp` binary adds
 //! the progress bars, tables and plots):
 //!
+//! - [`scenario`]: the scenario file (TOML: robot, regions, selection, payloads and the pipeline's
+//!   sections), read and checked, and loaded with its robot and pools;
 //! - [`dataset`], [`npy`]: the ground-truth dataset on disk (chunks of `.npy` arrays);
 //! - [`chunked`]: chunked, resumable, shardable generation of records by any solver (which chunks a
 //!   shard still lacks, solved in parallel, each written atomically);
@@ -35,7 +37,7 @@
 //! ```
 //! use tomp_pipeline::dataset::{Dataset, DatasetMeta, Record, status, DATASET_VERSION};
 //! use tomp_pipeline::{train, HyperparameterChoice, TrainSettings};
-//! use tomp_planner::{PlanInput, Planner, RobotSpec};
+//! use tomp_planner::{PlanInput, Planner, RobotDescription};
 //!
 //! // A one-joint pendulum and a toy ground truth: quintic rest-to-rest motions whose
 //! // duration grows with the distance.
@@ -71,7 +73,7 @@
 //!     hyper: HyperparameterChoice::Fixed(tomp_sgpr::Hyperparameters::isotropic(3, 2.0, 1.0, 1e-4)),
 //!     ..TrainSettings::default()
 //! };
-//! let (model, report) = train(&Dataset { meta, records }, RobotSpec::from_urdf(urdf), "doc", &settings)?;
+//! let (model, report) = train(&Dataset { meta, records }, RobotDescription::from_urdf(urdf), "doc", &settings)?;
 //! assert_eq!(report.n, 6);
 //! let planner = Planner::from_trained(model)?;
 //! let out = planner.plan(&PlanInput::new(vec![-0.8], vec![0.9], 0.5))?;
