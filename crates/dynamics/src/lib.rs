@@ -149,6 +149,7 @@ mod data;
 mod error;
 pub mod ik;
 mod kinematics;
+mod limit_settings;
 mod model;
 #[cfg(doctest)]
 #[doc = include_str!("../README.md")]
@@ -164,6 +165,7 @@ pub use batch::{LANES, gravity4, rnea4, rnea4_rigid};
 pub use data::Data;
 pub use error::DynamicsError;
 pub use kinematics::{forward_kinematics, jacobian, tool_pose};
+pub use limit_settings::{SettingProblem, check_jerk_limits, check_torque_scale};
 pub use model::{ChainSpec, Friction, JointKind, Model, Payload, friction_torque, sign0};
 
 impl Model {

@@ -101,11 +101,8 @@ impl Settings {
                 format!("{} not in 8..=2000", self.jerk_grid_intervals),
             );
         }
-        if !(self.torque_scale > 0.0 && self.torque_scale <= 1.0) {
-            return bad(
-                "torque_scale",
-                format!("{} not in (0, 1]", self.torque_scale),
-            );
+        if let Err((field, reason)) = tomp_dynamics::check_torque_scale(self.torque_scale) {
+            return bad(field, reason);
         }
         if !(self.velocity_scale > 0.0 && self.velocity_scale <= 1.0) {
             return bad(
@@ -113,29 +110,10 @@ impl Settings {
                 format!("{} not in (0, 1]", self.velocity_scale),
             );
         }
-        if !(self.jerk_limit.is_finite() && self.jerk_limit > 0.0) {
-            return bad(
-                "jerk_limit",
-                format!("{} must be positive and finite", self.jerk_limit),
-            );
-        }
-        if let Some(j) = &self.jerk_limits {
-            if j.len() != nv {
-                return bad(
-                    "jerk_limits",
-                    format!("{} entries, robot has {nv} joints", j.len()),
-                );
-            }
-            if let Some((i, v)) = j
-                .iter()
-                .enumerate()
-                .find(|(_, v)| !(v.is_finite() && **v > 0.0))
-            {
-                return bad(
-                    "jerk_limits",
-                    format!("joint {i}: {v} must be positive and finite"),
-                );
-            }
+        if let Err((field, reason)) =
+            tomp_dynamics::check_jerk_limits(self.jerk_limit, self.jerk_limits.as_deref(), nv)
+        {
+            return bad(field, reason);
         }
         if self.jerk_max_iterations == 0 {
             return bad("jerk_max_iterations", "must be at least 1".into());
