@@ -186,7 +186,8 @@
 //! - Against IPOPT on the same problem with the same exact-physics rule and a 1 kHz check of its
 //!   own result (`tools/ipopt_reference.py`, dynamics written independently in CasADi, `N = 96`,
 //!   no regulariser): on 24 random Panda workspace motions the accurate preset
-//!   ([`Settings::fine`], `N = 80`) is 0.12 % longer on average (0.36 % at most; UR5e 0.08 %, IRB 1100 0.08 %), the fast default
+//!   ([`Settings::fine`], `N = 80`) is 0.12 % longer on average (0.36 % at most; UR5e 0.08 %,
+//!   IRB 1100 0.05 %), the fast default
 //!   (`N = 32`) 3.1 % (4.4 %): on long motions that ride the velocity limits the uniform grid
 //!   cannot place the short jerk-limited ramps into the plateau. One joint alone at its velocity
 //!   limit: within 0.1 % of the closed form on every fixture robot (`tests/closed_form.rs`).

@@ -126,8 +126,8 @@ impl Settings {
     /// runtime's fallback). On motions that ride the velocity limits the 32 uniform intervals of
     /// the default cannot place the jerk-limited ramps into and out of the plateau (they last
     /// `2 sqrt(v_max / J)`, less than an interval): on 24 random workspace motions per robot the
-    /// default is 3.2 % (Panda), 2.4 % (UR5e) and 1.2 % (IRB 1100) above IPOPT on 96 intervals,
-    /// this preset 0.12 %, 0.08 % and 0.08 % (BENCHMARKS.md), at about 3.5x the CPU time.
+    /// default is 3.2 % (Panda), 2.4 % (UR5e) and 1.0 % (IRB 1100) above IPOPT on 96 intervals,
+    /// this preset 0.12 %, 0.08 % and 0.05 % (BENCHMARKS.md), at about 3.5x the CPU time.
     pub fn fine() -> Self {
         Self {
             intervals: 80,
