@@ -7,11 +7,7 @@ use serde::Serialize;
 use tomp_optimal::{ModelDynamics, Preset, Settings, Status, Workspace};
 
 fn parse_preset(s: &str) -> Result<Preset, String> {
-    match s {
-        "accurate" => Ok(Preset::Accurate),
-        "fast" => Ok(Preset::Fast),
-        _ => Err(format!("`{s}`: the presets are `accurate` and `fast`")),
-    }
+    Preset::from_name(s).ok_or_else(|| format!("`{s}`: the presets are `accurate` and `fast`"))
 }
 
 use crate::cmd_dynamics::JointList;
@@ -43,8 +39,8 @@ pub struct OptimalArgs {
     /// Jerk limit for every joint, rad/s³.
     #[arg(long, default_value_t = tomp_optimal::DEFAULT_JERK_LIMIT)]
     jerk_limit: f64,
-    /// Transcription preset: `accurate` (80 intervals, within 0.1 % of an independent optimum on
-    /// the fixture robots) or `fast` (32 intervals, the runtime fallback's, about a third of the
+    /// Transcription preset: `accurate` (80 intervals, about 0.1 % from an independent optimum on
+    /// average on the fixture robots) or `fast` (32 intervals, the runtime fallback's, about a third of the
     /// CPU time and up to a few percent slower where the velocity limits bind).
     #[arg(long, default_value = "accurate", value_parser = parse_preset)]
     preset: Preset,

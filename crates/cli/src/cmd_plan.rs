@@ -238,7 +238,7 @@ pub fn run(a: &PlanArgs) -> Result<()> {
         Source::Learned => "learned".to_string(),
         Source::AtRest => "at rest (start = goal)".to_string(),
         Source::Optimal => format!(
-            "optimal, its fast preset of {} intervals (fallback: {})",
+            "optimal, {} intervals (fallback: {})",
             planner.settings().fallback_settings.intervals,
             out.fallback_reason.as_deref().unwrap_or("?")
         ),

@@ -23,8 +23,8 @@ pub enum QpSolver {
 #[derive(Clone, Copy, Debug, Default, PartialEq, Eq, Serialize, Deserialize)]
 #[serde(rename_all = "snake_case")]
 pub enum Preset {
-    /// [`Settings::fine`]: 80 intervals, within 0.1 % of an independent optimum on the fixture
-    /// robots, velocity-bound motions included.
+    /// [`Settings::fine`]: 80 intervals, about 0.1 % from an independent optimum on average on the
+    /// fixture robots, velocity-bound motions included.
     #[default]
     Accurate,
     /// [`Settings::default`]: 32 intervals, about a third of the CPU time; up to a few percent
@@ -39,6 +39,13 @@ impl Preset {
             Self::Accurate => "accurate",
             Self::Fast => "fast",
         }
+    }
+
+    /// The preset of a [`name`](Self::name), `None` for any other text.
+    pub fn from_name(name: &str) -> Option<Self> {
+        [Self::Accurate, Self::Fast]
+            .into_iter()
+            .find(|p| p.name() == name)
     }
 }
 

@@ -228,15 +228,11 @@ pub fn optimal(
     dt: f64,
     preset: &str,
 ) -> PyResult<OptimalResult> {
-    let preset = match preset {
-        "accurate" => Preset::Accurate,
-        "fast" => Preset::Fast,
-        other => {
-            return Err(PyValueError::new_err(format!(
-                "preset `{other}`: the presets are \"accurate\" and \"fast\""
-            )));
-        }
-    };
+    let preset = Preset::from_name(preset).ok_or_else(|| {
+        PyValueError::new_err(format!(
+            "preset `{preset}`: the presets are \"accurate\" and \"fast\""
+        ))
+    })?;
     let mut model = robot.model().clone();
     drop(robot);
     let q_start = vector_unchecked(q_start, "q_start")?;
