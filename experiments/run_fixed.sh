@@ -40,7 +40,8 @@ $T eval --scenario $S --model "$OUT/fixed.tomp" --nominal-model "$OUT/nominal.to
 $T eval --scenario $S --model "$OUT/fixed.tomp" --test-queries 200 --reference "$OUT/ref200.json" \
   --topp --json "$OUT/eval_topp.json"
 python3 tools/merge_eval.py "$OUT/eval.json" --topp "$OUT/eval_topp.json" \
-  --set 'ground_truth={"transcription": "fine", "intervals": 80, "jerk_penalty": 1e-08, "dmp_basis": 40, "inducing": 4250, "components": 100, "corrected_targets": 1.0}' \
+  --attach dataset="$OUT/ds/dataset.json" \
+  --set 'model={"dmp_basis": 40, "inducing": 4250, "components": 100, "corrected_targets": 1.0}' \
   --out "$OUT/fixed.json"
 $T plots --eval "$OUT/fixed.json" --out "$OUT/plots"
 python3 tools/experiments_tables.py "$OUT/fixed.json"

@@ -36,7 +36,8 @@ $T eval --scenario $S --model "$OUT/ur5e.tomp" --test-queries 200 --reference "$
   --topp --json "$OUT/eval_topp.json"
 python3 tools/merge_eval.py "$OUT/eval.json" --topp "$OUT/eval_topp.json" \
   --attach utilisation="$OUT/utilisation.json" \
-  --set 'ground_truth={"transcription": "fine", "intervals": 80, "jerk_penalty": 1e-08, "dmp_basis": 40, "inducing": 4250, "components": 100, "slowdown_ramp_s": 0.05, "corrected_targets": 1.0, "compression_metric": "acceleration"}' \
+  --attach dataset="$OUT/ds/dataset.json" \
+  --set 'model={"dmp_basis": 40, "inducing": 4250, "components": 100, "slowdown_ramp_s": 0.05, "corrected_targets": 1.0, "compression_metric": "acceleration"}' \
   --out "$OUT/ur5e.json"
 $T plots --eval "$OUT/ur5e.json" --out "$OUT/plots"
 python3 tools/experiments_tables.py "$OUT/ur5e.json"

@@ -11,7 +11,7 @@ per-query `topp_*` fields onto the same (first) queries. --sweep takes a `tomp s
 the `active_learning` block (what `tomp eval --sweep` copies, for a sweep run after the eval). --carry
 copies keys from an earlier experiment JSON (an active-learning sweep that was not rerun, for
 instance), --attach adds a whole JSON file a command wrote as one key (the `utilisation` example's
-output, say) and --set adds literal JSON values (`ground_truth={"transcription": "fine", ...}`).
+output, say) and --set adds literal JSON values (`model={"dmp_basis": 40, ...}`).
 Every value comes from a file a command wrote; nothing is typed in by hand except --set's labels.
 """
 import json
