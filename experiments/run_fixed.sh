@@ -18,7 +18,7 @@ $T generate --scenario $S --torque-scale 1.0 --out "$OUT/nominal-ds"
 # (median) acceleration error against 7 % with 40; measured on 100 of the test queries against IPOPT,
 # the shipped plans are 1.13 % slower with 30 and 0.90 % with 40 (EXPERIMENTS.md, fine ground truth).
 # m = 4,250 inducing points and k = 100 principal components plan as well as the paper's m = 8,500
-# with the 175 components the PCA tolerance keeps, at half the latency (BENCHMARKS.md, planner).
+# with the 175 components the PCA tolerance keeps, at half the latency (BENCHMARKS.md, "Latency by model").
 # --correct-targets 1.0: every encoded training motion is first brought within the limits at its own
 # duration by the planner's corrections (0.705 -> 0.685 % from the IPOPT optimum). The committed
 # fixed.json (version 0.1.2) has Fig. 2 from an earlier sweep (models without it).

@@ -12,7 +12,7 @@ T=${TOMP:-target/release/tomp}
 $T generate --scenario $S --out "$OUT/ds"
 # M = 40 DMP basis functions for the fine ground truth, m = 4,250 inducing points and k = 100
 # principal components: on 4.1 they plan as well as m = 8,500 with the 175 components the PCA
-# tolerance keeps, at half the latency (BENCHMARKS.md, planner).
+# tolerance keeps, at half the latency (BENCHMARKS.md, "Latency by model").
 [ -f "$OUT/variable.tomp" ] || $T train --dataset "$OUT/ds" --basis 40 --inducing 4250 \
   --components 100 --out "$OUT/variable.tomp"
 $T eval --scenario $S --model "$OUT/variable.tomp" --test-queries 2025 --reference "$OUT/ref.json" \

@@ -179,7 +179,7 @@
 //! that each reverse the previous one; and 15 accepted steps without a new best merit. Measured
 //! on 1,000 random queries (BENCHMARKS.md): 100 % `Solved`, 99.8 % on the first attempt.
 //!
-//! # Quality and cost (measured; BENCHMARKS.md, `optimal`)
+//! # Quality and cost (measured; BENCHMARKS.md, "Optimal planner")
 //!
 //! - Kinematic cross-check: a prismatic mass without gravity matches Ruckig's duration within
 //!   0.9 % (uniform grid, `N = 32`), several decoupled axes Ruckig's synchronised duration.

@@ -65,8 +65,8 @@ pub struct PlanSettings {
     /// rises elsewhere and the torque check that follows decides. Larger overshoots are left to
     /// the time scaling. Default 0.5: predictions of the shipped models overshoot a speed limit
     /// by up to tens of percent, and prolonging a whole motion by such an overshoot costs more
-    /// than the correction (BENCHMARKS.md, "The speed correction's range"); 0.4 and 1 give the
-    /// same plans.
+    /// than the correction (BENCHMARKS.md, "Corrections", the speed correction's range); 0.4 and
+    /// 1 give the same plans.
     #[serde(default = "max_speed_correction")]
     pub max_speed_correction: f64,
     /// Largest relative torque excess over the time-scaling goal (`1 + torque_margin`, or

@@ -199,7 +199,7 @@ impl SparseGp {
     /// Variance prediction is unaffected. The choice is not serialised: call this again after
     /// deserialising a model. Measured at the paper's shape (m = 8500, p = 181, random smooth
     /// outputs, idle machine): max deviation from the f64 mean 3e-7 output standard deviations,
-    /// latency 0.27-0.29 ms vs 0.46 ms (BENCHMARKS.md, sgpr).
+    /// latency 0.27-0.29 ms vs 0.46 ms (BENCHMARKS.md, "GP prediction").
     pub fn set_single_precision_weights(&mut self, on: bool) {
         self.core.set_single_precision(on);
     }
