@@ -16,7 +16,8 @@ $T generate --scenario $S --torque-scale 1.0 --out "$OUT/nominal-ds"
 # Models: M = 40 DMP basis functions per joint: the ground truth is on the fine transcription
 # ([generate] optimal = "fine"), whose sharper acceleration profiles the default 30 encode with 10 %
 # (median) acceleration error against 7 % with 40; measured on 100 of the test queries against IPOPT,
-# the shipped plans are 1.13 % slower with 30 and 0.90 % with 40 (EXPERIMENTS.md, fine ground truth).
+# the shipped plans are 1.13 % slower with 30 and 0.90 % with 40 (EXPERIMENTS.md, "4.1: measured
+# variants and earlier versions").
 # m = 4,250 inducing points and k = 100 principal components plan as well as the paper's m = 8,500
 # with the 175 components the PCA tolerance keeps, at half the latency (BENCHMARKS.md, planner).
 # --correct-targets 1.0: every encoded training motion is first brought within the limits at its own
