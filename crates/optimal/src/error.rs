@@ -63,6 +63,58 @@ pub enum OptimalError {
     /// The payload was rejected by the model.
     #[error("invalid payload: {0}")]
     InvalidPayload(String),
+    /// A start velocity is over the joint's velocity limit.
+    #[error(
+        "qd_start: joint index {joint} (0-based) moves at {value}, over its velocity limit {limit}"
+    )]
+    StartVelocityOverLimit {
+        /// Joint index.
+        joint: usize,
+        /// The start velocity (rad/s or m/s).
+        value: f64,
+        /// The velocity limit.
+        limit: f64,
+    },
+    /// A joint at or near its velocity limit still accelerates outward: even braking at the jerk
+    /// bound `J`, its velocity peaks at `v0 + sign(a0) a0² / (2 J)` over the limit.
+    #[error(
+        "qdd_start: joint index {joint} (0-based) accelerates outward; braking at the jerk bound its velocity still peaks at {peak}, over its limit {limit}"
+    )]
+    StartVelocityPeak {
+        /// Joint index.
+        joint: usize,
+        /// The smallest velocity peak reachable (rad/s or m/s).
+        peak: f64,
+        /// The velocity limit.
+        limit: f64,
+    },
+    /// A joint cannot stop before its position limit even kinematically (braking at the jerk
+    /// bound with unbounded acceleration).
+    #[error(
+        "start state: joint index {joint} (0-based) cannot stop before its position limit {limit}: braking at the jerk bound it reaches {reach} at least"
+    )]
+    StartCannotStop {
+        /// Joint index.
+        joint: usize,
+        /// The farthest position the quickest stop reaches (rad or m).
+        reach: f64,
+        /// The position limit it crosses.
+        limit: f64,
+    },
+    /// The warm-start trajectory of a moving start does not start in the start state.
+    #[error(
+        "guess: joint index {joint} (0-based) starts with {what} {value}, not the start state's {expected}"
+    )]
+    GuessStartMismatch {
+        /// `"position"`, `"velocity"` or `"acceleration"`.
+        what: &'static str,
+        /// Joint index.
+        joint: usize,
+        /// The guess's value at time 0.
+        value: f64,
+        /// The start state's value.
+        expected: f64,
+    },
     /// The QP solver rejected the problem data at setup (a bug or non-finite data).
     #[error("QP setup failed: {0}")]
     QpSetup(String),

@@ -232,6 +232,7 @@ mod reduced;
 mod settings;
 mod solver;
 mod sparse;
+mod start;
 mod trajectory;
 
 pub use batch::{Query, solve_batch};
@@ -241,6 +242,7 @@ pub use model::ModelDynamics;
 
 pub use settings::{DEFAULT_JERK_LIMIT, Preset, QpSolver, Settings};
 pub use solver::{Check, Solution, Status, Workspace};
+pub use start::StartState;
 pub use trajectory::{Samples, Trajectory};
 
 /// Solves one query with a fresh workspace (allocating convenience over [`Workspace::solve`]).
@@ -251,4 +253,15 @@ pub fn solve<D: RobotDynamics + ?Sized>(
     settings: &Settings,
 ) -> Result<Solution, OptimalError> {
     Workspace::new(dynamics.nv(), settings).solve(dynamics, q_start, q_goal, settings)
+}
+
+/// Solves one query from a moving start with a fresh workspace (allocating convenience over
+/// [`Workspace::solve_state`]).
+pub fn solve_state<D: RobotDynamics + ?Sized>(
+    dynamics: &mut D,
+    start: &StartState,
+    q_goal: &[f64],
+    settings: &Settings,
+) -> Result<Solution, OptimalError> {
+    Workspace::new(dynamics.nv(), settings).solve_state(dynamics, start, q_goal, settings)
 }

@@ -64,6 +64,12 @@ pub(crate) struct Reduced {
     lrow: Vec<(usize, bool)>,
     /// Fingerprint of the pattern the above was built for.
     pattern_nnz: (usize, usize),
+    /// Whether the start is in motion: every knot entry's Z row then ends with a `u` entry
+    /// (the start rows' response ζ, refreshed every QP; see `particular_solution`).
+    moving: bool,
+    /// Responses of the particular solution to a unit start velocity and a unit start
+    /// acceleration (no interior accelerations, no displacement): `[q, v, a]` per knot.
+    resp: [[Vec<f64>; 3]; 2],
     built: bool,
     /// Particular solution, length nz.
     xp: Vec<f64>,
@@ -98,8 +104,9 @@ impl Reduced {
     }
 
     /// Builds the pattern-dependent data for the QP shape and the given A pattern.
-    fn build(&mut self, nv: usize, big_n: usize, m_eq: usize, p: &Csc, a: &Csc) {
+    fn build(&mut self, nv: usize, big_n: usize, m_eq: usize, p: &Csc, a: &Csc, moving: bool) {
         self.nv = nv;
+        self.moving = moving;
         self.big_n = big_n;
         self.nz = a.n;
         self.m = a.m;
@@ -127,6 +134,10 @@ impl Reduced {
                                 self.zrow_val.push(c);
                             }
                         }
+                    }
+                    if moving {
+                        self.zrow_idx.push(nb);
+                        self.zrow_val.push(0.0);
                     }
                     self.zrow_ptr.push(self.zrow_idx.len());
                 }
@@ -217,6 +228,12 @@ impl Reduced {
         self.w.resize(self.nz, 0.0);
         self.r.resize(self.nz, 0.0);
         self.acc.resize(big_n + 1, 0.0);
+        if moving {
+            self.resp = [
+                particular_response(big_n, 1.0, 0.0),
+                particular_response(big_n, 0.0, 1.0),
+            ];
+        }
         for v in &mut self.rec {
             v.resize(big_n, 0.0);
         }
@@ -270,7 +287,8 @@ impl Reduced {
     /// writing the primal solution to `x` (length nz) and the multipliers to `zc` (length m, in
     /// Clarabel's row order and sign convention). `z_cur` is the current SQP iterate (its
     /// accelerations seed the particular solution), `dq` the motion per joint and `qs` the row
-    /// scale of the equalities.
+    /// scale of the equalities. `start` is the start rows' linearisation of a moving start,
+    /// per joint `(v'_0, dv'_0/du, a'_0, da'_0/du)` at `z_cur[0]` (`None` at rest).
     #[allow(clippy::too_many_arguments)]
     pub fn solve(
         &mut self,
@@ -283,14 +301,18 @@ impl Reduced {
         b: &[f64],
         z_cur: &[f64],
         dq: &[f64],
+        start: Option<&[f64]>,
         qs: f64,
         tol: &Tolerances,
         x: &mut [f64],
         zc: &mut [f64],
     ) -> (QpStatus, usize) {
-        let rebuild = self.update_pattern(nv, big_n, m_eq, p, a);
+        let rebuild = self.update_pattern(nv, big_n, m_eq, p, a, start.is_some());
         let nb = self.nb;
-        self.particular_solution(z_cur, dq);
+        match start {
+            None => self.particular_solution(z_cur, dq),
+            Some(lin) => self.particular_solution_moving(z_cur, dq, lin),
+        }
         self.reduced_objective(p, qv);
         self.reduced_rows(b);
         // Warm start at the current iterate: θ = 0 is x_p, which is the iterate itself when the
@@ -312,14 +334,23 @@ impl Reduced {
 
     /// Refreshes the row values of A, rebuilding the pattern-dependent data when the shape or
     /// the pattern changed (or a row pair stopped being a negation); returns whether it did.
-    fn update_pattern(&mut self, nv: usize, big_n: usize, m_eq: usize, p: &Csc, a: &Csc) -> bool {
+    fn update_pattern(
+        &mut self,
+        nv: usize,
+        big_n: usize,
+        m_eq: usize,
+        p: &Csc,
+        a: &Csc,
+        moving: bool,
+    ) -> bool {
         let rebuild = !self.built
             || self.nv != nv
             || self.big_n != big_n
             || self.m_eq != m_eq
+            || self.moving != moving
             || self.pattern_nnz != (p.rowval.len(), a.rowval.len());
         if rebuild {
-            self.build(nv, big_n, m_eq, p, a);
+            self.build(nv, big_n, m_eq, p, a, moving);
         } else {
             for e in 0..self.csr_val.len() {
                 self.csr_val[e] = a.nzval[self.csr_src[e]];
@@ -329,7 +360,7 @@ impl Reduced {
                 .iter()
                 .all(|&(r, paired)| !paired || self.is_negated_pair(r));
             if !ok {
-                self.build(nv, big_n, m_eq, p, a);
+                self.build(nv, big_n, m_eq, p, a, moving);
             }
         }
         rebuild
@@ -370,6 +401,55 @@ impl Reduced {
                 self.xp[iq] = qk;
                 self.xp[iv] = vk;
                 self.xp[ia] = acc[k];
+            }
+            self.acc = acc;
+        }
+    }
+
+    /// Particular solution of a moving start: as [`Self::particular_solution`], from the start
+    /// state `(v'_0, a'_0)` of the start rows' tangent at `u0 = z_cur[0]` (the end moments gain
+    /// the start's terms, the integration starts from it). The start rows make `x_p` affine in
+    /// `u`: `x = (x_p(u0) - ζ u0) + ζ u + Z θ` with ζ the response to the tangent's slopes,
+    /// written into the knots' `u` entries of Z.
+    fn particular_solution_moving(&mut self, z_cur: &[f64], dq: &[f64], lin: &[f64]) {
+        let n = self.nv;
+        let big_n = self.big_n;
+        let sigma = 1.0 / big_n as f64;
+        let u0 = z_cur[0];
+        self.xp.fill(0.0);
+        for j in 0..n {
+            let (v0, dv0, a0, da0) = (lin[4 * j], lin[4 * j + 1], lin[4 * j + 2], lin[4 * j + 3]);
+            let (e0, e1) = start_moments(big_n, v0, a0);
+            let (mut s0, mut s1) = (e0, e1);
+            for mm in 1..big_n {
+                let am = z_cur[self.ix(mm, 2, j)];
+                s0 += am;
+                s1 += (big_n - mm) as f64 * am;
+            }
+            let c1 = (dq[j] / (sigma * sigma) - s1 + s0) / (big_n as f64 - 2.0);
+            let c2 = -s0 - c1;
+            let mut acc = std::mem::take(&mut self.acc);
+            acc[0] = a0;
+            acc[big_n] = 0.0;
+            for k in 1..big_n {
+                acc[k] = z_cur[self.ix(k, 2, j)];
+            }
+            acc[1] += c1;
+            acc[big_n - 1] += c2;
+            let (mut qk, mut vk) = (0.0, v0);
+            for k in 0..=big_n {
+                if k > 0 {
+                    let (a0, a1) = (acc[k - 1], acc[k]);
+                    qk += sigma * vk + sigma * sigma * (a0 / 3.0 + a1 / 6.0);
+                    vk += 0.5 * sigma * (a0 + a1);
+                }
+                for (kind, val) in [(0, qk), (1, vk), (2, acc[k])] {
+                    let i = self.ix(k, kind, j);
+                    let zeta = dv0 * self.resp[0][kind][k] + da0 * self.resp[1][kind][k];
+                    self.xp[i] = val - zeta * u0;
+                    // The u entry closes the knot's Z row (see `build`).
+                    self.zrow_val[self.zrow_ptr[i + 1] - 1] = zeta;
+                }
             }
             self.acc = acc;
         }
@@ -437,6 +517,12 @@ impl Reduced {
                 let t = self.qp.ri[e];
                 self.qp.rv[e] = self.scratch[t];
                 self.scratch[t] = 0.0;
+            }
+            if self.moving {
+                // The knots' u entries (the start rows' response ζ) belong to u's coefficient.
+                let nb = self.nb;
+                ru += self.scratch[nb];
+                self.scratch[nb] = 0.0;
             }
             self.qp.ru[l] = ru;
             self.qp.hi[l] = b[r] - hz;
@@ -553,6 +639,38 @@ impl Reduced {
         }
         self.rec = [yq, yv, yq_c, yv_c, bv];
     }
+}
+
+/// The end conditions' moments `(Σ_m a'_m, Σ_m (N - m) a'_m)` (interior `m`) that the start
+/// velocity `v0` and acceleration `a0` add: with them in place of the interior sums, the
+/// rest-to-rest correction formula holds for a moving start (see the crate docs).
+fn start_moments(big_n: usize, v0: f64, a0: f64) -> (f64, f64) {
+    let nf = big_n as f64;
+    let inv_sigma = nf;
+    (
+        v0 * inv_sigma + 0.5 * a0,
+        nf * v0 * inv_sigma + a0 * (1.0 / 3.0 + 0.5 * (nf - 1.0)),
+    )
+}
+
+/// The particular solution's response to a start velocity `v0` and acceleration `a0` alone
+/// (interior accelerations and displacement zero): `[q, v, a]` per knot.
+fn particular_response(big_n: usize, v0: f64, a0: f64) -> [Vec<f64>; 3] {
+    let sigma = 1.0 / big_n as f64;
+    let (s0, s1) = start_moments(big_n, v0, a0);
+    let c1 = (s0 - s1) / (big_n as f64 - 2.0);
+    let c2 = -s0 - c1;
+    let mut acc = vec![0.0; big_n + 1];
+    acc[0] = a0;
+    acc[1] += c1;
+    acc[big_n - 1] += c2;
+    let (mut q, mut v) = (vec![0.0; big_n + 1], vec![0.0; big_n + 1]);
+    v[0] = v0;
+    for k in 1..=big_n {
+        q[k] = q[k - 1] + sigma * v[k - 1] + sigma * sigma * (acc[k - 1] / 3.0 + acc[k] / 6.0);
+        v[k] = v[k - 1] + 0.5 * sigma * (acc[k - 1] + acc[k]);
+    }
+    [q, v, acc]
 }
 
 #[inline]

@@ -13,38 +13,20 @@
 //! cases. The planner knows nothing of the case: no special
 //! path for one moving joint.
 
-use tomp_dynamics::{Data, Model, rnea};
-use tomp_optimal::{ModelDynamics, Preset, Settings, Status, Workspace};
+mod common;
 
-fn fixture(file: &str) -> Model {
-    let path = std::path::Path::new(env!("CARGO_MANIFEST_DIR"))
-        .join("../../fixtures/robots")
-        .join(file);
-    Model::from_urdf_file(path).expect("fixture robot")
-}
+use common::{fixture, ramp};
+use tomp_dynamics::Model;
+use tomp_optimal::{ModelDynamics, Preset, Settings, Status, Workspace};
 
 /// Position, velocity and acceleration at `t` of the plateau profile from 0 to `d > 0`.
 fn plateau_profile(d: f64, v: f64, jerk: f64, t: f64) -> (f64, f64, f64) {
     let t1 = (v / jerk).sqrt();
     let total = d / v + 2.0 * t1;
-    // Acceleration phase from rest: +J on [0, t1], -J on [t1, 2 t1].
-    let ramp = |t: f64| -> (f64, f64, f64) {
-        if t <= t1 {
-            (jerk * t.powi(3) / 6.0, jerk * t * t / 2.0, jerk * t)
-        } else {
-            let s = t - t1;
-            let (q1, v1, a1) = (jerk * t1.powi(3) / 6.0, jerk * t1 * t1 / 2.0, jerk * t1);
-            (
-                q1 + v1 * s + a1 * s * s / 2.0 - jerk * s.powi(3) / 6.0,
-                v1 + a1 * s - jerk * s * s / 2.0,
-                a1 - jerk * s,
-            )
-        }
-    };
     if t <= 2.0 * t1 {
-        ramp(t)
+        ramp(v, jerk, t)
     } else if t >= total - 2.0 * t1 {
-        let (q, qd, qdd) = ramp((total - t).max(0.0));
+        let (q, qd, qdd) = ramp(v, jerk, (total - t).max(0.0));
         (d - q, qd, -qdd)
     } else {
         (v * t1 + v * (t - 2.0 * t1), v, 0.0)
@@ -55,22 +37,7 @@ fn plateau_profile(d: f64, v: f64, jerk: f64, t: f64) -> (f64, f64, f64) {
 fn profile_torque(model: &Model, q0: &[f64], j: usize, d: f64, jerk: f64) -> f64 {
     let v = model.velocity_limit[j];
     let total = d / v + 2.0 * (v / jerk).sqrt();
-    let mut data = Data::new(model);
-    let n = model.nv;
-    let (mut q, mut qd, mut qdd) = (q0.to_vec(), vec![0.0; n], vec![0.0; n]);
-    let mut peak = 0.0f64;
-    let steps = (total / 1e-3).ceil() as usize;
-    for i in 0..=steps {
-        let (p, pv, pa) = plateau_profile(d, v, jerk, (i as f64 * 1e-3).min(total));
-        q[j] = q0[j] + p;
-        qd[j] = pv;
-        qdd[j] = pa;
-        let tau = rnea(model, &mut data, &q, &qd, &qdd);
-        for (t, l) in tau.iter().zip(&model.effort_limit) {
-            peak = peak.max(t.abs() / l);
-        }
-    }
-    peak
+    common::profile_torque(model, q0, j, total, |t| plateau_profile(d, v, jerk, t))
 }
 
 #[test]

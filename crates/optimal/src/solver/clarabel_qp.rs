@@ -100,8 +100,20 @@ impl Workspace {
         };
         let (mut xs, mut zs) = (vec![0.0; self.nz], vec![0.0; self.m]);
         let (st_s, _) = self.reduced.solve(
-            self.nv, self.big_n, self.m_eq, p, &self.qv, a, &self.b, &self.z, &self.dq, self.qs,
-            &tol, &mut xs, &mut zs,
+            self.nv,
+            self.big_n,
+            self.m_eq,
+            p,
+            &self.qv,
+            a,
+            &self.b,
+            &self.z,
+            &self.dq,
+            self.moving.then_some(&self.start_lin[..]),
+            self.qs,
+            &tol,
+            &mut xs,
+            &mut zs,
         );
         let mut set = qp_settings(true);
         set.tol_gap_abs = 1e-10;

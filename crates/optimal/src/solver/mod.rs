@@ -13,17 +13,19 @@
 #[cfg(feature = "clarabel")]
 mod clarabel_qp;
 mod friction;
+mod moving;
 mod qp;
 mod sqp;
 mod transcription;
 mod verify;
 
 use crate::reduced::Reduced;
-use crate::{FrictionModel, OptimalError, RobotDynamics, Settings, Trajectory};
+use crate::start::validate_start;
+use crate::{FrictionModel, OptimalError, RobotDynamics, Settings, StartState, Trajectory};
 use qp::Assembled;
 use serde::{Deserialize, Serialize};
 use std::time::Instant;
-use transcription::min_jerk_shape;
+use transcription::{min_jerk_shape, start_responses};
 
 /// How a solve ended.
 #[derive(Clone, Copy, Debug, PartialEq, Eq, Serialize, Deserialize)]
@@ -111,6 +113,17 @@ pub struct Workspace {
     r_tau: usize,
     // problem constants of the current query
     q_start: Vec<f64>,
+    /// Start velocity and acceleration (zero for a rest-to-rest query), nv each.
+    qd_start: Vec<f64>,
+    qdd_start: Vec<f64>,
+    /// Whether the query starts in motion: the start rows then depend on `u` (see the crate
+    /// docs, "Moving start"); a query at rest takes the rest-to-rest path and QP pattern.
+    moving: bool,
+    /// Whether the assembled QP pattern (and the Clarabel solver) is the moving-start one.
+    pattern_moving: bool,
+    /// The start rows' linearisation at the current `u0`, per joint
+    /// `(v'_0, dv'_0/du, a'_0, da'_0/du)`, 4 nv.
+    start_lin: Vec<f64>,
     dq: Vec<f64>,
     qs: f64,
     tref: f64,
@@ -165,6 +178,9 @@ pub struct Workspace {
     s_tau: Vec<f64>,
     // min-jerk shape on the grid, N + 1 (jerk: N)
     shape: [Vec<f64>; 4],
+    /// Least-norm-jerk responses to a unit start velocity and a unit start acceleration (no
+    /// net displacement, ending at rest), position, velocity, acceleration and jerk like `shape`.
+    start_shapes: [[Vec<f64>; 4]; 2],
 }
 
 impl std::fmt::Debug for Workspace {
@@ -206,6 +222,11 @@ impl Workspace {
             r_jerk,
             r_tau,
             q_start: vec![0.0; n],
+            qd_start: vec![0.0; n],
+            qdd_start: vec![0.0; n],
+            moving: false,
+            pattern_moving: false,
+            start_lin: vec![0.0; 4 * n],
             dq: vec![0.0; n],
             qs: 1.0,
             tref: 1.0,
@@ -246,6 +267,7 @@ impl Workspace {
             s_qdd: vec![0.0; n],
             s_tau: vec![0.0; n],
             shape: min_jerk_shape(big_n),
+            start_shapes: start_responses(big_n),
         }
     }
 
@@ -259,7 +281,8 @@ impl Workspace {
         1 + k * KINDS * self.nv + kind * self.nv + j
     }
 
-    /// Solves from the robust initial guess (time-scaled minimum-jerk straight line).
+    /// Solves from the robust initial guess (time-scaled minimum-jerk straight line), rest to
+    /// rest.
     pub fn solve<D: RobotDynamics + ?Sized>(
         &mut self,
         dynamics: &mut D,
@@ -267,7 +290,7 @@ impl Workspace {
         q_goal: &[f64],
         settings: &Settings,
     ) -> Result<Solution, OptimalError> {
-        self.solve_impl(dynamics, q_start, q_goal, None, settings)
+        self.solve_impl(dynamics, q_start, None, q_goal, None, settings)
     }
 
     /// Solves warm-started from `guess` (any trajectory from `q_start` to `q_goal`; it is
@@ -280,13 +303,72 @@ impl Workspace {
         guess: &Trajectory,
         settings: &Settings,
     ) -> Result<Solution, OptimalError> {
-        self.solve_impl(dynamics, q_start, q_goal, Some(guess), settings)
+        self.solve_impl(dynamics, q_start, None, q_goal, Some(guess), settings)
+    }
+
+    /// Solves from a start in motion (`start.qd`, `start.qdd` within the limits) to rest at
+    /// `q_goal`, from the robust initial guess. A start at rest is exactly [`Workspace::solve`].
+    /// Starts that no motion within the kinematic limits can follow are refused with an error
+    /// naming the joint ([`OptimalError::StartVelocityOverLimit`],
+    /// [`OptimalError::StartVelocityPeak`], [`OptimalError::StartCannotStop`],
+    /// [`OptimalError::OutsideLimits`]); every other start is solved, and the status says
+    /// what happened (`Infeasible` where the torque limits make it impossible).
+    pub fn solve_state<D: RobotDynamics + ?Sized>(
+        &mut self,
+        dynamics: &mut D,
+        start: &StartState,
+        q_goal: &[f64],
+        settings: &Settings,
+    ) -> Result<Solution, OptimalError> {
+        self.solve_state_impl(dynamics, start, q_goal, None, settings)
+    }
+
+    /// [`Workspace::solve_state`] warm-started from `guess`, which must start in `start`'s state
+    /// (position, velocity and acceleration at time 0, to 1e-6 relative; else
+    /// [`OptimalError::GuessStartMismatch`]).
+    pub fn solve_state_from<D: RobotDynamics + ?Sized>(
+        &mut self,
+        dynamics: &mut D,
+        start: &StartState,
+        q_goal: &[f64],
+        guess: &Trajectory,
+        settings: &Settings,
+    ) -> Result<Solution, OptimalError> {
+        self.solve_state_impl(dynamics, start, q_goal, Some(guess), settings)
+    }
+
+    fn solve_state_impl<D: RobotDynamics + ?Sized>(
+        &mut self,
+        dynamics: &mut D,
+        start: &StartState,
+        q_goal: &[f64],
+        guess: Option<&Trajectory>,
+        settings: &Settings,
+    ) -> Result<Solution, OptimalError> {
+        settings.validate(dynamics.nv())?;
+        validate_problem(dynamics, start.q, q_goal)?;
+        validate_start(dynamics, start, |j| settings.jerk_limit_of(j))?;
+        if start.is_at_rest() {
+            return self.solve_impl(dynamics, start.q, None, q_goal, guess, settings);
+        }
+        if let Some(g) = guess {
+            guess_starts_in(g, start)?;
+        }
+        self.solve_impl(
+            dynamics,
+            start.q,
+            Some((start.qd, start.qdd)),
+            q_goal,
+            guess,
+            settings,
+        )
     }
 
     fn solve_impl<D: RobotDynamics + ?Sized>(
         &mut self,
         dynamics: &mut D,
         q_start: &[f64],
+        motion: Option<(&[f64], &[f64])>,
         q_goal: &[f64],
         guess: Option<&Trajectory>,
         settings: &Settings,
@@ -298,6 +380,7 @@ impl Workspace {
         if n != self.nv || settings.intervals != self.big_n {
             *self = Workspace::new(n, settings);
         }
+        self.set_start_motion(motion);
         let mut total_iter = 0;
         let mut qp_time = 0.0;
         let mut last: Option<Solution> = None;
@@ -331,6 +414,63 @@ impl Workspace {
         }
         Ok(last.expect("at least one attempt"))
     }
+}
+
+impl Workspace {
+    /// Loads the start velocity and acceleration (zero without `motion`) and switches the QP
+    /// pattern between the rest-to-rest and the moving-start one when it changes.
+    fn set_start_motion(&mut self, motion: Option<(&[f64], &[f64])>) {
+        match motion {
+            Some((qd, qdd)) => {
+                self.qd_start.copy_from_slice(qd);
+                self.qdd_start.copy_from_slice(qdd);
+            }
+            None => {
+                self.qd_start.fill(0.0);
+                self.qdd_start.fill(0.0);
+            }
+        }
+        self.moving = motion.is_some();
+        if self.moving != self.pattern_moving {
+            // The start rows gain (or lose) their u entries: a new pattern for both backends.
+            self.a = Assembled::new(self.m, self.nz);
+            #[cfg(feature = "clarabel")]
+            {
+                self.clarabel = None;
+            }
+            self.pattern_moving = self.moving;
+        }
+    }
+}
+
+/// A moving start's warm start must begin in the start state.
+fn guess_starts_in(g: &Trajectory, start: &StartState) -> Result<(), OptimalError> {
+    let n = start.q.len();
+    if g.nv != n || g.q.len() < n || g.qd.len() < n || g.qdd.len() < n {
+        return Err(OptimalError::DimensionMismatch {
+            what: "guess",
+            expected: n,
+            got: g.nv,
+        });
+    }
+    for (what, have, want) in [
+        ("position", &g.q[..n], start.q),
+        ("velocity", &g.qd[..n], start.qd),
+        ("acceleration", &g.qdd[..n], start.qdd),
+    ] {
+        for joint in 0..n {
+            let (value, expected) = (have[joint], want[joint]);
+            if (value - expected).abs() > 1e-6 * expected.abs().max(1.0) {
+                return Err(OptimalError::GuessStartMismatch {
+                    what,
+                    joint,
+                    value,
+                    expected,
+                });
+            }
+        }
+    }
+    Ok(())
 }
 
 /// Input checks shared by every entry point.

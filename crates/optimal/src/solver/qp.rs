@@ -122,6 +122,7 @@ impl Workspace {
                 &self.b,
                 &self.z,
                 &self.dq,
+                self.moving.then_some(&self.start_lin[..]),
                 self.qs,
                 &structured_tolerances(tight),
                 &mut self.qp_x,

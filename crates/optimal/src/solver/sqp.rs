@@ -111,7 +111,10 @@ impl Workspace {
         if !self.holds_statically(dynamics, q_start, q_goal, &mut report) {
             return Ok(report);
         }
-        if self.qs < 1e-12 {
+        if self.moving && !self.start_torque_ok(dynamics, settings.check_tolerance, &mut report) {
+            return Ok(report);
+        }
+        if !self.moving && self.qs < 1e-12 {
             report.status = Status::Solved;
             report.check = Check {
                 passed: true,
@@ -234,7 +237,11 @@ impl Workspace {
             self.tmax[j] = s * dynamics.effort_limit()[j];
             self.jmax[j] = settings.jerk_limit_of(j);
         }
-        self.qs = self.dq.iter().fold(0.0f64, |m, v| m.max(v.abs()));
+        self.qs = if self.moving {
+            self.moving_scale()
+        } else {
+            self.dq.iter().fold(0.0f64, |m, v| m.max(v.abs()))
+        };
         let coulomb = dynamics.coulomb();
         for j in 0..n {
             self.coulomb[j] = coulomb.get(j).copied().unwrap_or(0.0).max(0.0);
@@ -253,6 +260,10 @@ impl Workspace {
     ) -> bool {
         let n = self.nv;
         for (what, q) in [("start", q_start), ("goal", q_goal)] {
+            if self.moving && what == "start" {
+                // A start in motion is checked in its own state (start_torque_ok).
+                continue;
+            }
             self.s_qd.fill(0.0);
             self.s_qdd.fill(0.0);
             let (qd, qdd) = (self.s_qd.clone(), self.s_qdd.clone());

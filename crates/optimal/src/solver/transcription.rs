@@ -36,6 +36,15 @@ impl Workspace {
                 self.z[ia] = qdd[j] * t * t;
             }
         }
+        if self.moving {
+            // The guess starts in the start state (checked to 1e-6): take it exactly.
+            for j in 0..n {
+                let (iq, iv, ia) = (self.ix(0, 0, j), self.ix(0, 1, j), self.ix(0, 2, j));
+                self.z[iq] = 0.0;
+                self.z[iv] = self.qd_start[j] * t;
+                self.z[ia] = self.qdd_start[j] * t * t;
+            }
+        }
     }
 
     /// Time-scaled minimum-jerk straight line; the duration grows from the kinematic bound until
@@ -45,6 +54,9 @@ impl Workspace {
         dynamics: &mut D,
         stretch: f64,
     ) -> Option<()> {
+        if self.moving {
+            return self.robust_guess_moving(dynamics, stretch);
+        }
         let n = self.nv;
         let big_n = self.big_n;
         let [ps, pv, pa, pj] = &self.shape;
@@ -110,8 +122,14 @@ impl Workspace {
         let ix = |k: usize, kind: usize, j: usize| 1 + k * KINDS * n + kind * n + j;
         for j in 0..n {
             add(z[ix(0, 0, j)].abs() / qs);
-            add(z[ix(0, 1, j)].abs() / qs);
-            add(z[ix(0, 2, j)].abs() / qs);
+            if self.moving {
+                // The start rows v'_0 = T qd_0, a'_0 = T² qdd_0 at this iterate's T.
+                add((z[ix(0, 1, j)] - t * self.qd_start[j]).abs() / qs);
+                add((z[ix(0, 2, j)] - t * t * self.qdd_start[j]).abs() / qs);
+            } else {
+                add(z[ix(0, 1, j)].abs() / qs);
+                add(z[ix(0, 2, j)].abs() / qs);
+            }
             add((z[ix(big_n, 0, j)] - self.dq[j]).abs() / qs);
             add(z[ix(big_n, 1, j)].abs() / qs);
             add(z[ix(big_n, 2, j)].abs() / qs);
@@ -211,6 +229,9 @@ impl Workspace {
     pub(super) fn assemble(&mut self, rho: f64, t_lo: f64, t_hi: f64) {
         let u0 = self.z[0];
         self.objective_model(rho, u0);
+        if self.moving {
+            self.start_linearization(u0);
+        }
         // ---- A, b ----
         self.a.begin();
         let row = self.boundary_rows(0);
@@ -282,6 +303,12 @@ impl Workspace {
                 let c = self.ix(0, kind, j);
                 self.a.push(row, c, 1.0 / qs);
                 self.b[row] = 0.0;
+                if self.moving && kind > 0 {
+                    // v'_0 (a'_0) = value + slope (u - u0), the tangent at u0.
+                    let l = &self.start_lin[4 * j + 2 * (kind - 1)..];
+                    self.a.push(row, 0, -l[1] / qs);
+                    self.b[row] = (l[0] - l[1] * self.z[0]) / qs;
+                }
                 row += 1;
             }
         }
@@ -506,8 +533,12 @@ impl Workspace {
                 q[i] = self.q_start[j] + self.z[self.ix(k, 0, j)];
                 qd[i] = self.z[self.ix(k, 1, j)] / t;
                 qdd[i] = self.z[self.ix(k, 2, j)] / (t * t);
-                if k == 0 || k == big_n {
-                    q[i] = if k == 0 { self.q_start[j] } else { q_goal[j] };
+                if k == 0 {
+                    q[i] = self.q_start[j];
+                    qd[i] = self.qd_start[j];
+                    qdd[i] = self.qdd_start[j];
+                } else if k == big_n {
+                    q[i] = q_goal[j];
                     qd[i] = 0.0;
                     qdd[i] = 0.0;
                 }
@@ -535,6 +566,21 @@ impl Workspace {
 /// of least norm taking `(p, p', p'')` from `(0, 0, 0)` to `(1, 0, 0)` under exact integration.
 /// Returns `[p, p', p'', p''']` (knots, knots, knots, intervals).
 pub(super) fn min_jerk_shape(big_n: usize) -> [Vec<f64>; 4] {
+    least_norm_jerk(big_n, [0.0; 3], [1.0, 0.0, 0.0])
+}
+
+/// The least-norm-jerk responses to a unit start velocity and a unit start acceleration: from
+/// `(0, 1, 0)` and `(0, 0, 1)` to rest at 0, as [`min_jerk_shape`].
+pub(super) fn start_responses(big_n: usize) -> [[Vec<f64>; 4]; 2] {
+    [
+        least_norm_jerk(big_n, [0.0, 1.0, 0.0], [0.0; 3]),
+        least_norm_jerk(big_n, [0.0, 0.0, 1.0], [0.0; 3]),
+    ]
+}
+
+/// The jerk sequence of least norm on `N` intervals taking `(p, p', p'')` from `from` to `to`
+/// under exact integration, with its knot values (the end snapped to `to` exactly).
+fn least_norm_jerk(big_n: usize, from: [f64; 3], to: [f64; 3]) -> [Vec<f64>; 4] {
     let sigma = 1.0 / big_n as f64;
     // Effect of a unit jerk on interval i on the final (a, v, p).
     let col = |i: usize| {
@@ -554,7 +600,14 @@ pub(super) fn min_jerk_shape(big_n: usize) -> [Vec<f64>; 4] {
             }
         }
     }
-    // Solve g y = e3 by Cramer's rule (3 x 3, well conditioned for N >= 4).
+    // What the jerk must add to the motion without jerk from `from` (unit duration), as (a, v, p).
+    let [p0, v0, a0] = from;
+    let rhs = if from == [0.0; 3] {
+        [to[2], to[1], to[0]]
+    } else {
+        [to[2] - a0, to[1] - v0 - a0, to[0] - p0 - v0 - a0 / 2.0]
+    };
+    // Solve g y = rhs by Cramer's rule (3 x 3, well conditioned for N >= 4).
     let det = |m: &[[f64; 3]; 3]| {
         m[0][0] * (m[1][1] * m[2][2] - m[1][2] * m[2][1])
             - m[0][1] * (m[1][0] * m[2][2] - m[1][2] * m[2][0])
@@ -565,7 +618,7 @@ pub(super) fn min_jerk_shape(big_n: usize) -> [Vec<f64>; 4] {
     for (c, yc) in y.iter_mut().enumerate() {
         let mut m = g;
         for (r, row) in m.iter_mut().enumerate() {
-            row[c] = if r == 2 { 1.0 } else { 0.0 };
+            row[c] = rhs[r];
         }
         *yc = det(&m) / dg;
     }
@@ -580,6 +633,7 @@ pub(super) fn min_jerk_shape(big_n: usize) -> [Vec<f64>; 4] {
         vec![0.0; big_n + 1],
         vec![0.0; big_n + 1],
     );
+    (p[0], v[0], a[0]) = (p0, v0, a0);
     for k in 0..big_n {
         let jk = jerk[k];
         p[k + 1] = p[k] + sigma * v[k] + sigma * sigma / 2.0 * a[k] + sigma.powi(3) / 6.0 * jk;
@@ -587,9 +641,9 @@ pub(super) fn min_jerk_shape(big_n: usize) -> [Vec<f64>; 4] {
         a[k + 1] = a[k] + sigma * jk;
     }
     // Remove the round-off at the end exactly.
-    p[big_n] = 1.0;
-    v[big_n] = 0.0;
-    a[big_n] = 0.0;
+    p[big_n] = to[0];
+    v[big_n] = to[1];
+    a[big_n] = to[2];
     [p, v, a, jerk]
 }
 
