@@ -685,3 +685,42 @@ fn add_lower(qp: &mut BandQp, wd: usize, ta: usize, tb: usize, val: f64) {
         qp.pb[ta * wd + qp.bw - ta + tb] += val;
     }
 }
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    /// The start's moments against the exact integration: any accelerations from a start state
+    /// `(v0, a0)` ending at `a'_N = 0` have `v'_N = v0 + σ (Σ a'_m + a0/2)` and
+    /// `δq'_N = σ² (Σ (N-m) a'_m + N v0/σ + a0 (1/3 + (N-1)/2))`; the particular response ends
+    /// at rest where it started.
+    #[test]
+    fn start_moments_match_the_exact_integration() {
+        for big_n in [4, 9, 32] {
+            let sigma = 1.0 / big_n as f64;
+            for (v0, a0) in [(1.0, 0.0), (0.0, 1.0), (-0.7, 2.3)] {
+                let mut acc: Vec<f64> = (0..=big_n)
+                    .map(|k| ((k * 7 % 5) as f64 - 2.0) * 0.3)
+                    .collect();
+                acc[0] = a0;
+                acc[big_n] = 0.0;
+                let (mut q, mut v) = (0.0, v0);
+                for k in 0..big_n {
+                    q += sigma * v + sigma * sigma * (acc[k] / 3.0 + acc[k + 1] / 6.0);
+                    v += 0.5 * sigma * (acc[k] + acc[k + 1]);
+                }
+                let s0: f64 = acc[1..big_n].iter().sum();
+                let s1: f64 = (1..big_n).map(|m| (big_n - m) as f64 * acc[m]).sum();
+                let (e0, e1) = start_moments(big_n, v0, a0);
+                assert!((v - sigma * (s0 + e0)).abs() < 1e-12, "N {big_n}: v {v}");
+                assert!(
+                    (q - sigma * sigma * (s1 + e1)).abs() < 1e-12,
+                    "N {big_n}: q {q}"
+                );
+                let [rq, rv, ra] = particular_response(big_n, v0, a0);
+                assert!(rq[big_n].abs() < 1e-12 && rv[big_n].abs() < 1e-12);
+                assert!(ra[big_n] == 0.0 && rv[0] == v0 && ra[0] == a0);
+            }
+        }
+    }
+}

@@ -230,18 +230,24 @@ pub(super) fn qp_settings(tight: bool) -> DefaultSettings<f64> {
 #[cfg(test)]
 mod tests {
     use crate::solver::Workspace;
-    use crate::{PlanarTwoLink, Settings};
+    use crate::{PlanarTwoLink, Settings, StartState};
 
     /// Every QP of a real SQP run, solved by both backends at 1e-10: same primal solution and
     /// the same multipliers' force `Aᵀz` (equality multipliers recovered by the knot recursion
     /// included).
     #[test]
     fn structured_qp_matches_clarabel_on_every_sqp_subproblem() {
-        for (q_start, q_goal, payload, big_n) in [
-            ([0.2, -0.5], [1.4, 0.9], 0.0, 32),
-            ([-1.0, 1.2], [0.5, -0.3], 2.0, 12),
-            ([0.0, 0.0], [0.05, -0.02], 1.0, 5),
-            ([0.3, 0.1], [-0.4, 0.6], 0.5, 4),
+        // (start, goal, payload, N, start velocity, start acceleration): rest to rest, then
+        // moving starts (toward the goal, away from it, accelerating, returning to the start).
+        for (q_start, q_goal, payload, big_n, qd, qdd) in [
+            ([0.2, -0.5], [1.4, 0.9], 0.0, 32, [0.0; 2], [0.0; 2]),
+            ([-1.0, 1.2], [0.5, -0.3], 2.0, 12, [0.0; 2], [0.0; 2]),
+            ([0.0, 0.0], [0.05, -0.02], 1.0, 5, [0.0; 2], [0.0; 2]),
+            ([0.3, 0.1], [-0.4, 0.6], 0.5, 4, [0.0; 2], [0.0; 2]),
+            ([0.2, -0.5], [1.4, 0.9], 0.0, 32, [1.5, 2.0], [0.0; 2]),
+            ([-1.0, 1.2], [0.5, -0.3], 2.0, 12, [-1.0, 2.5], [5.0, -8.0]),
+            ([0.0, 0.0], [0.05, -0.02], 1.0, 5, [0.3, 0.0], [0.0, 2.0]),
+            ([0.3, 0.1], [0.3, 0.1], 0.5, 8, [1.0, -1.5], [-3.0, 0.0]),
         ] {
             let mut arm = PlanarTwoLink {
                 payload,
@@ -253,8 +259,12 @@ mod tests {
             };
             let mut ws = Workspace::new(2, &settings);
             ws.cross_check = Some(Vec::new());
-            let sol = ws.solve(&mut arm, &q_start, &q_goal, &settings).unwrap();
+            let start = StartState::new(&q_start, &qd, &qdd);
+            let sol = ws
+                .solve_state(&mut arm, &start, &q_goal, &settings)
+                .unwrap();
             assert_eq!(sol.status, crate::Status::Solved, "{}", sol.message);
+            assert_eq!(ws.moving, qd != [0.0; 2] || qdd != [0.0; 2]);
             let diffs = ws.cross_check.take().unwrap();
             let mut worst = [0.0f64; 4];
             for d in &diffs {
@@ -263,7 +273,7 @@ mod tests {
                 }
             }
             eprintln!(
-                "N {big_n}: {} QPs, worst differences {worst:?}",
+                "N {big_n}, start velocity {qd:?}, acceleration {qdd:?}: {} QPs, worst differences {worst:?}",
                 diffs.len()
             );
             assert!(diffs.len() >= 3, "{} QPs", diffs.len());

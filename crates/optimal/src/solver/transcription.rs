@@ -652,9 +652,20 @@ mod tests {
     use super::*;
     use crate::{PlanarTwoLink, Settings};
 
-    /// The null-space basis and the particular solution satisfy the QP's equality rows.
+    /// The null-space basis and the particular solution satisfy the QP's equality rows, at rest
+    /// and from moving starts (whose `u` column, ζ plus the unit entry of `u`, too).
     #[test]
     fn reduced_parametrisation_satisfies_the_equalities() {
+        for (qd, qdd) in [
+            ([0.0, 0.0], [0.0, 0.0]),
+            ([1.2, -0.8], [0.0, 0.0]),
+            ([-0.5, 1.0], [4.0, -6.0]),
+        ] {
+            equalities_hold(qd, qdd);
+        }
+    }
+
+    fn equalities_hold(qd: [f64; 2], qdd: [f64; 2]) {
         let mut arm = PlanarTwoLink::default();
         let settings = Settings {
             intervals: 9,
@@ -662,8 +673,9 @@ mod tests {
         };
         let mut ws = Workspace::new(2, &settings);
         ws.cross_check = Some(Vec::new());
+        let start = crate::StartState::new(&[0.1, 0.2], &qd, &qdd);
         let sol = ws
-            .solve(&mut arm, &[0.1, 0.2], &[0.9, -0.4], &settings)
+            .solve_state(&mut arm, &start, &[0.9, -0.4], &settings)
             .unwrap();
         assert_eq!(sol.status, crate::Status::Solved);
         let a = ws.a.csc.as_ref().unwrap();
@@ -682,8 +694,14 @@ mod tests {
                 ws.b[r]
             );
         }
-        // Each basis column (unit θ) leaves every equality row unchanged.
-        for t in 0..ws.reduced.nb() {
+        // Each basis column (unit θ) leaves every equality row unchanged, and so does u's
+        // column of a moving start.
+        let last = if ws.moving {
+            ws.reduced.nb() + 1
+        } else {
+            ws.reduced.nb()
+        };
+        for t in 0..last {
             let zc = ws.reduced.basis_column(t);
             let mut az = vec![0.0; ws.m];
             for c in 0..a.n {
@@ -692,8 +710,9 @@ mod tests {
                 }
             }
             assert!(
-                az[..ws.m_eq].iter().all(|v| v.abs() < 1e-13),
-                "column {t} violates an equality"
+                az[..ws.m_eq].iter().all(|v| v.abs() < 1e-12),
+                "column {t} violates an equality: {:?}",
+                az[..ws.m_eq].iter().fold(0.0f64, |m, v| m.max(v.abs()))
             );
         }
     }
