@@ -2,7 +2,8 @@
 """IPOPT reference for tomp-optimal: the same time-optimal problem on a fine transcription, under
 the same exact-physics rule, independently written (run by hand; not part of the test suite).
 
-Problem: rest-to-rest, piecewise-constant jerk on N uniform intervals of normalised time (default
+Problem: from a start state (q_start, qd_start, qdd_start; default at rest) to rest at q_goal,
+piecewise-constant jerk on N uniform intervals of normalised time (default
 N = 96), one global duration T, |tau| <= s tau_max, velocity and jerk limits, no regulariser (the
 true optimum of the transcription). Dynamics: an independent RNEA written here from the URDF
 (link-frame Newton-Euler), the armature (drake:rotor_inertia * drake:gear_ratio^2), viscous
@@ -24,6 +25,13 @@ that never passes its own check is reported as such and left out of the ratios.
 or everything at once: tools/compare_optimal.sh. Each JSON is the robustness example's OUT_JSON
 (queries with tomp's duration); the references are solved once per query (cached in --cache) and
 every JSON is compared with them: T / T_ref per query, mean and max.
+
+Moving starts: a query's optional "qd_start" and "qdd_start" (the moving_start example's OUT_JSON
+has them), or --qd-start and --qdd-start (comma-separated, one value per joint) for every query
+that has none; the start rows are V[:, 0] = T qd_start and A[:, 0] = T^2 qdd_start.
+
+  OUT_JSON=/tmp/moving_ur5e.json cargo run --release -p tomp-optimal --example moving_start -- ur5e 4
+  /work/venv/bin/python tools/ipopt_reference.py fixtures/robots/ur5e.urdf /tmp/moving_ur5e.json
 """
 import json
 import sys
@@ -240,8 +248,25 @@ def exact_check(tau_exact, Q, V, A, T, big_n, tmax):
     return per, knot
 
 
-def solve(bodies, q_start, q_goal, mass, com, big_n, jerk, t_guess, scale=1.0):
-    """IPOPT on the fine transcription with the exact-physics rule; returns a dict."""
+def initial_shape(qs, qd0, qdd0, qg, t, big_n):
+    """The quintic in normalised time from (qs, T qd0, T^2 qdd0) to rest at qg: (Q, V, A) knots."""
+    s = np.linspace(0, 1, big_n + 1)
+    v0, a0 = t * np.asarray(qd0), t * t * np.asarray(qdd0)
+    # p(s) = c0 + c1 s + c2 s^2 + c3 s^3 + c4 s^4 + c5 s^5 with the end conditions at s = 1.
+    m = np.array([[1, 1, 1], [3, 4, 5], [6, 12, 20]], dtype=float)
+    rhs = np.stack([qg - qs - v0 - a0 / 2, -v0 - a0, -a0])
+    c3, c4, c5 = np.linalg.solve(m, rhs)
+    c = [qs, v0, a0 / 2, c3, c4, c5]
+    p = sum(ci[:, None] * s**i for i, ci in enumerate(c))
+    pv = sum(i * ci[:, None] * s ** (i - 1) for i, ci in enumerate(c) if i > 0)
+    pa = sum(i * (i - 1) * ci[:, None] * s ** (i - 2) for i, ci in enumerate(c) if i > 1)
+    return p, pv, pa
+
+
+def solve(bodies, q_start, q_goal, mass, com, big_n, jerk, t_guess, scale=1.0, qd_start=None, qdd_start=None):
+    """IPOPT on the fine transcription with the exact-physics rule, from the start state
+    (q_start, qd_start, qdd_start; velocity and acceleration default to rest) to rest at q_goal;
+    returns a dict."""
     act = [b for b in bodies if b["type"] != "fixed"]
     n = len(act)
     qsym, vsym, asym = ca.SX.sym("q", n), ca.SX.sym("v", n), ca.SX.sym("a", n)
@@ -254,6 +279,8 @@ def solve(bodies, q_start, q_goal, mass, com, big_n, jerk, t_guess, scale=1.0):
     lo = np.array([b["lower"] for b in act])
     up = np.array([b["upper"] for b in act])
     qs, qg = np.array(q_start), np.array(q_goal)
+    qd0 = np.zeros(n) if qd_start is None else np.array(qd_start, dtype=float)
+    qdd0 = np.zeros(n) if qdd_start is None else np.array(qdd_start, dtype=float)
     fac = np.ones((big_n + 1, n))
     init = None
     t_total = 0.0
@@ -266,8 +293,9 @@ def solve(bodies, q_start, q_goal, mass, com, big_n, jerk, t_guess, scale=1.0):
         opti.minimize(T)
         opti.subject_to(Q[:, 0] == qs)
         opti.subject_to(Q[:, big_n] == qg)
+        opti.subject_to(V[:, 0] == T * qd0)
+        opti.subject_to(A[:, 0] == T**2 * qdd0)
         for X in (V, A):
-            opti.subject_to(X[:, 0] == 0)
             opti.subject_to(X[:, big_n] == 0)
         opti.subject_to(V[:, 1:] == V[:, :-1] + sigma / 2 * (A[:, :-1] + A[:, 1:]))
         opti.subject_to(Q[:, 1:] == Q[:, :-1] + sigma * V[:, :-1] + sigma**2 * (A[:, :-1] / 3 + A[:, 1:] / 6))
@@ -284,7 +312,7 @@ def solve(bodies, q_start, q_goal, mass, com, big_n, jerk, t_guess, scale=1.0):
                 opti.subject_to(base[j] + coul[j] * l >= -lim)
         for k in range(big_n):
             opti.subject_to(opti.bounded(-sigma * jerk * T**3, A[:, k + 1] - A[:, k], sigma * jerk * T**3))
-        if init is None:
+        if init is None and not (qd0.any() or qdd0.any()):
             # Minimum-jerk straight line (quintic) at t_guess.
             s = np.linspace(0, 1, big_n + 1)
             p = 10 * s**3 - 15 * s**4 + 6 * s**5
@@ -292,6 +320,9 @@ def solve(bodies, q_start, q_goal, mass, com, big_n, jerk, t_guess, scale=1.0):
             pa = 60 * s - 180 * s**2 + 120 * s**3
             d = (qg - qs)[:, None]
             init = (t_guess, qs[:, None] + d * p, d * pv, d * pa)
+        elif init is None:
+            # The quintic from the start state to rest at the goal, at t_guess.
+            init = (t_guess, *initial_shape(qs, qd0, qdd0, qg, t_guess, big_n))
         opti.set_initial(T, init[0])
         opti.set_initial(Q, init[1])
         opti.set_initial(V, init[2])
@@ -323,7 +354,7 @@ def solve(bodies, q_start, q_goal, mass, com, big_n, jerk, t_guess, scale=1.0):
 
 def main():
     args = sys.argv[1:]
-    opt = {"--intervals": "96", "--jerk": "5000", "--cache": None}
+    opt = {"--intervals": "96", "--jerk": "5000", "--cache": None, "--qd-start": None, "--qdd-start": None}
     cached_only = "--cached-only" in args
     args = [a for a in args if a != "--cached-only"]
     files = []
@@ -337,6 +368,8 @@ def main():
             files.append(args[i])
             i += 1
     big_n, jerk = int(opt["--intervals"]), float(opt["--jerk"])
+    parse = lambda v: None if v is None else [float(x) for x in v.split(",")]
+    qd_all, qdd_all = parse(opt["--qd-start"]), parse(opt["--qdd-start"])
     bodies = load(urdf)
     runs = [json.load(open(f)) for f in files]
     queries = runs[0]
@@ -351,12 +384,17 @@ def main():
     print("| query | payload (kg) | T_ref (s) | IPOPT CPU (s) | refinements | exact 1 kHz peak | status |")
     print("| --- | --- | --- | --- | --- | --- | --- |")
     for qi, q in enumerate(queries):
-        key = json.dumps([q["q_start"], q["q_goal"], q["payload_mass"], q.get("payload_com", [0, 0, 0]), big_n, jerk, WINDOW])
+        qd0, qdd0 = q.get("qd_start", qd_all), q.get("qdd_start", qdd_all)
+        moving = any(v != 0 for v in (qd0 or []) + (qdd0 or []))
+        key_items = [q["q_start"], q["q_goal"], q["payload_mass"], q.get("payload_com", [0, 0, 0]), big_n, jerk, WINDOW]
+        if moving:
+            key_items += [qd0, qdd0]
+        key = json.dumps(key_items)
         if key not in cache and cached_only:
             refs.append(None)
             continue
         if key not in cache:
-            cache[key] = solve(bodies, q["q_start"], q["q_goal"], q["payload_mass"], q.get("payload_com", [0, 0, 0]), big_n, jerk, 1.2 * q["duration"])
+            cache[key] = solve(bodies, q["q_start"], q["q_goal"], q["payload_mass"], q.get("payload_com", [0, 0, 0]), big_n, jerk, 1.2 * q["duration"], qd_start=qd0, qdd_start=qdd0)
             if opt["--cache"]:
                 json.dump(cache, open(opt["--cache"], "w"))
         r = cache[key]

@@ -1,21 +1,23 @@
-//! Time-optimal, torque-limited rest-to-rest motion for serial robot arms (the ground truth of
-//! eq. (1) of the paper), by sequential quadratic programming on a structured (banded) interior-point
-//! QP solver, with Clarabel as the selectable reference backend.
+//! Time-optimal, torque-limited motion to rest for serial robot arms, from rest (the ground truth
+//! of eq. (1) of the paper) or from any start state, by sequential quadratic programming on a
+//! structured (banded) interior-point QP solver, with Clarabel as the selectable reference backend.
 //!
 //! # Problem
 //!
-//! Given `q_s`, `q_g` and the robot (with its payload), find the shortest duration `T` and a
-//! trajectory with
+//! Given the start state `(q_s, \dot q_s, \ddot q_s)` (at rest, `\dot q_s = \ddot q_s = 0`, for
+//! [`Workspace::solve`]; any state within the limits for [`Workspace::solve_state`]), the goal
+//! `q_g` and the robot (with its payload), find the shortest duration `T` and a trajectory with
 //!
 //! ```math
 //! \min_{T,\,q(\cdot)} T \quad\text{s.t.}\quad
-//! q(0)=q_s,\; q(T)=q_g,\; \dot q(0)=\dot q(T)=\ddot q(0)=\ddot q(T)=0,\\
+//! q(0)=q_s,\; \dot q(0)=\dot q_s,\; \ddot q(0)=\ddot q_s,\quad
+//! q(T)=q_g,\; \dot q(T)=\ddot q(T)=0,\\
 //! q_{\min}\le q(t)\le q_{\max},\quad |\dot q_j(t)|\le v_{\max,j},\quad |\dddot q_j(t)|\le J_{\max,j},\\
 //! |\tau_j(t)| \le s\,\tau_{\max,j},\qquad
 //! \tau = M(q)\ddot q + C(q,\dot q)\dot q + g(q) + \tau_{\text{fric}}(\dot q)
 //! ```
 //!
-//! which is eq. (1) of the paper with the torque written through inverse dynamics (RNEA), plus
+//! which is, from rest, eq. (1) of the paper with the torque written through inverse dynamics (RNEA), plus
 //! a jerk bound `J_max` (a design parameter, see below) and the backoff factor `s` (`torque_scale`).
 //!
 //! # Transcription
@@ -55,6 +57,38 @@
 //! single global `T` with uniform steps keeps every kinematic constraint linear (the authors
 //! used 20 intervals with per-interval steps and acceleration as the control, which makes all of
 //! them nonlinear and the acceleration discontinuous).
+//!
+//! # Moving start
+//!
+//! A start in motion fixes `v'_0 = T \dot q_s = T_{ref} \dot q_s u^{-1/2}` and
+//! `a'_0 = T^2 \ddot q_s = T_{ref}^2 \ddot q_s u^{-1}`: the start rows become nonlinear in `u`.
+//! Each QP replaces them by their tangents at `u_0`, like the velocity and jerk rows, and the
+//! merit's violation measures them exactly. In the structured QP the end conditions keep their
+//! form with the start's terms added to the two moments of the interior accelerations,
+//!
+//! ```math
+//! s_0' = \sum_m a'_m + \frac{v'_0}{\sigma} + \frac{a'_0}{2},\qquad
+//! s_1' = \sum_m (N-m)\,a'_m + \frac{N v'_0}{\sigma} + a'_0\left(\tfrac13 + \tfrac{N-1}{2}\right),
+//! ```
+//!
+//! (`s_0' = 0`, `σ² s_1' = Δq`), and the particular solution integrates from `(0, v'_0, a'_0)`.
+//! Since `v'_0, a'_0` follow `u` along the tangents, the particular solution is affine in `u`:
+//! `z = (z_p(u_0) - ζ u_0) + ζ u + Z θ`, with `ζ` the particular solution's response to the
+//! tangents' slopes (dense over the knots of each joint): `u`'s column of the basis is no
+//! longer a unit vector, and each row's `u` coefficient gathers `G ζ`. The basis `Z` of the
+//! interior accelerations and the band structure are unchanged; the equality multipliers' knot
+//! recursion is too (the start rows' `u` entries only enter the stationarity of `u`, which the
+//! recursion does not use). The robust guess adds to the straight line the least-norm-jerk
+//! responses to the start velocity and acceleration (no net displacement, ending at rest),
+//! `Δq·p + T \dot q_s h_v + T^2 \ddot q_s h_a`, re-formed for each duration of the stretching
+//! loop; the sampled check evaluates the start on its side in motion. Refused before any
+//! iteration, each naming the joint ([`OptimalError`]): a start velocity over its limit; a joint
+//! still accelerating outward whose velocity, braking at the jerk bound, peaks at
+//! `\dot q_s + \mathrm{sign}(\ddot q_s)\,\ddot q_s^2 / (2J)` over the limit; a start outside the
+//! position limits; and a joint that cannot stop before its position limit braking at the jerk
+//! bound with unbounded acceleration. A start whose own torque exceeds the limits is
+//! `Infeasible`. A start at rest takes the rest-to-rest path and QP pattern unchanged, bit for
+//! bit (`tests/rest_digest.rs`).
 //!
 //! # Objective, SQP and globalisation
 //!
@@ -160,8 +194,9 @@
 //!
 //! After convergence the trajectory is checked at `check_dt` (1 kHz, [`Check::rate_hz`]) with
 //! the exact friction, plus the knots, the interval midpoints, the velocity extrema and both
-//! one-sided limits of every velocity reversal (where the Coulomb term jumps; at the ends of the
-//! motion only the side in motion). If a torque or velocity utilisation exceeds
+//! one-sided limits of every velocity reversal (where the Coulomb term jumps; at the start only
+//! the side after it, in the start state's direction of motion, and at the goal the side before
+//! it). If a torque or velocity utilisation exceeds
 //! `check_tolerance` (1.001) or a position limit is crossed on an interval, the limits of that
 //! interval's two knots are tightened by the measured excess (torque: below what the knot
 //! carries now, so that an inactive knot row moves the interior peak too) and the SQP continues

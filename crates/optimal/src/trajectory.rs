@@ -7,7 +7,7 @@
 use crate::RobotDynamics;
 use serde::{Deserialize, Serialize};
 
-/// A rest-to-rest trajectory on `N` uniform intervals with constant jerk on each interval.
+/// A trajectory to rest (from rest or from a moving start) on `N` uniform intervals with constant jerk on each interval.
 ///
 /// Knot `k` is at `t_k = k T / N`. Between knots the motion is the exact cubic
 /// `q(t_k + τ) = q_k + qd_k τ + qdd_k τ²/2 + jerk_k τ³/6`, so position, velocity and

@@ -149,7 +149,7 @@ impl Workspace {
         dynamics.inverse_dynamics(&self.s_q, &self.s_qd, &self.s_qdd, &mut self.s_tau);
         for j in 0..n {
             let util = self.s_tau[j].abs() / self.tmax[j];
-            if !(util <= tolerance) {
+            if util.is_nan() || util > tolerance {
                 report.message = format!(
                     "the torque of the start state exceeds the limit of joint index {j} (0-based): |{:.4}| > {:.4} N·m",
                     self.s_tau[j], self.tmax[j]

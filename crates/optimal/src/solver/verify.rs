@@ -128,7 +128,9 @@ impl Workspace {
                     .max(jk.abs() / settings.jerk_limit_of(j));
                 // Velocity reversals: the exact Coulomb torque jumps there, so both one-sided
                 // limits are checked (only the side after the start and before the goal at the
-                // ends of the motion, where the joint rests).
+                // ends of the motion: at the goal the joint rests; a start at zero velocity that
+                // accelerates is checked on the side it moves to, and a start in motion is a
+                // knot with its own velocity's exact sign, no reversal).
                 let (roots, count) = velocity_roots(v0, a0, jk, h);
                 for &(tau, before, after) in &roots[..count] {
                     let at_start = k == 0 && tau == 0.0;
