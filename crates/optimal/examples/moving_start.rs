@@ -9,7 +9,8 @@
 //!
 //! Each query: start and goal uniform in the middle 60 % of each joint's range (within ±3 rad),
 //! start velocity uniform within ±60 % of the limit, start acceleration uniform within ±4 rad/s²,
-//! no payload; starts that are refused, or that the torque limits make infeasible, are drawn
+//! no payload (`PAYLOAD=kg`: a point mass at the flange); starts that are refused, or that the
+//! torque limits make infeasible, are drawn
 //! again. `OUT_JSON` lists every query with `q_start`, `qd_start`, `qdd_start`, `q_goal`,
 //! `payload_mass` and the accurate preset's `duration`, `status` and `cpu_ms`.
 #[path = "../benches/box_queries.rs"]
@@ -32,6 +33,12 @@ fn main() {
     let count: usize = a.get(2).and_then(|s| s.parse().ok()).unwrap_or(4);
     let seed: u64 = a.get(3).and_then(|s| s.parse().ok()).unwrap_or(3);
     let mut robot = box_queries::fixture(name).expect("robot: irb1100 | ur5e | panda");
+    // PAYLOAD=kg: a point mass at the flange for every query.
+    let payload: f64 = std::env::var("PAYLOAD")
+        .ok()
+        .and_then(|s| s.parse().ok())
+        .unwrap_or(0.0);
+    robot.set_payload(payload, [0.0; 3]).expect("PAYLOAD");
     let n = robot.nv();
     let (lo, hi, vl) = (
         robot.lower().to_vec(),
@@ -39,11 +46,14 @@ fn main() {
         robot.velocity_limit().to_vec(),
     );
     let accurate = Settings::preset(Preset::Accurate);
-    let fast = Settings::default();
+    let mut fast = Settings::default();
+    // VERBOSE=1 prints the SQP iterations of the default settings' moving solves.
+    fast.verbose = std::env::var("VERBOSE").is_ok();
     let (mut ws_acc, mut ws_fast) = (Workspace::new(n, &accurate), Workspace::new(n, &fast));
     let mut rng = rand_chacha::ChaCha8Rng::seed_from_u64(seed);
     let (mut rows, mut cpu_moving, mut cpu_rest) = (Vec::new(), Vec::new(), Vec::new());
-    let mut draws = 0;
+    let (mut draws, mut refused, mut unsolved) = (0, 0, 0);
+    let mut iters = (Vec::new(), Vec::new());
     while rows.len() < count && draws < 50 * count {
         draws += 1;
         let pos = |rng: &mut rand_chacha::ChaCha8Rng| -> Vec<f64> {
@@ -64,11 +74,13 @@ fn main() {
         let start = StartState::new(&q0, &qd, &qdd);
         let t0 = thread_cpu_ns();
         let Ok(sol) = ws_acc.solve_state(&mut robot, &start, &q1, &accurate) else {
+            refused += 1;
             continue;
         };
         let t1 = thread_cpu_ns();
         if sol.status != Status::Solved {
             eprintln!("skipped: {:?} {}", sol.status, sol.message);
+            unsolved += 1;
             continue;
         }
         let cpu_ms = match (t0, t1) {
@@ -79,8 +91,26 @@ fn main() {
         let c0 = thread_cpu_ns();
         let moving = ws_fast.solve_state(&mut robot, &start, &q1, &fast).unwrap();
         let c1 = thread_cpu_ns();
-        let rest = ws_fast.solve(&mut robot, &q0, &q1, &fast).unwrap();
+        let rest = ws_fast
+            .solve(
+                &mut robot,
+                &q0,
+                &q1,
+                &Settings {
+                    verbose: false,
+                    ..fast.clone()
+                },
+            )
+            .unwrap();
         let c2 = thread_cpu_ns();
+        if moving.status != Status::Solved || rest.status != Status::Solved {
+            eprintln!(
+                "default settings: moving {:?} {}, rest {:?} {}",
+                moving.status, moving.message, rest.status, rest.message
+            );
+        }
+        iters.0.push(moving.iterations as f64);
+        iters.1.push(rest.iterations as f64);
         if let (Some(c0), Some(c1), Some(c2)) = (c0, c1, c2) {
             cpu_moving.push((c1 - c0) as f64 * 1e-6);
             cpu_rest.push((c2 - c1) as f64 * 1e-6);
@@ -97,10 +127,15 @@ fn main() {
             rest.status
         );
         rows.push(format!(
-            "{{\"q_start\": {q0:?}, \"qd_start\": {qd:?}, \"qdd_start\": {qdd:?}, \"q_goal\": {q1:?}, \"payload_mass\": 0.0, \"duration\": {:?}, \"status\": \"{:?}\", \"cpu_ms\": {cpu_ms:?}}}",
+            "{{\"q_start\": {q0:?}, \"qd_start\": {qd:?}, \"qdd_start\": {qdd:?}, \"q_goal\": {q1:?}, \"payload_mass\": {payload:?}, \"duration\": {:?}, \"status\": \"{:?}\", \"cpu_ms\": {cpu_ms:?}}}",
             sol.trajectory.duration, sol.status
         ));
     }
+    println!(
+        "{draws} drawn: {refused} refused, {unsolved} not solved with the accurate preset; SQP iterations median (default settings): moving {}, from rest {}",
+        median(&mut iters.0),
+        median(&mut iters.1)
+    );
     if !cpu_moving.is_empty() {
         println!(
             "default settings, thread CPU median: moving start {:.1} ms, the same queries from rest {:.1} ms ({} queries)",

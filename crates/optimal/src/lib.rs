@@ -81,7 +81,12 @@
 //! recursion does not use). The robust guess adds to the straight line the least-norm-jerk
 //! responses to the start velocity and acceleration (no net displacement, ending at rest),
 //! `Δq·p + T \dot q_s h_v + T^2 \ddot q_s h_a`, re-formed for each duration of the stretching
-//! loop; the sampled check evaluates the start on its side in motion. Refused before any
+//! loop; the sampled check evaluates the start on its side in motion. The line search puts each
+//! trial point back on the start rows by adding those responses to the tangents' error in
+//! `v'_0` and `a'_0` (a second-order correction that keeps every other equality row): without
+//! it the rows' curvature (`a'_0 ∝ 1/u`) cut the steps in `T` to a few per cent, and random
+//! moving starts took 17 SQP iterations (median, Panda and UR5e) instead of the 9-10 of the same
+//! queries from rest, which they take with it. Refused before any
 //! iteration, each naming the joint ([`OptimalError`]): a start velocity over its limit; a joint
 //! still accelerating outward whose velocity, braking at the jerk bound, peaks at
 //! `\dot q_s + \mathrm{sign}(\ddot q_s)\,\ddot q_s^2 / (2J)` over the limit; a start outside the

@@ -55,11 +55,14 @@ impl Workspace {
 
     /// The robust guess of a moving start: the minimum-jerk straight line plus the least-norm
     /// jerk responses to the start velocity and acceleration, re-formed for each duration of
-    /// the stretching loop; accepted when every knot torque is at most 95 % of its limit and
-    /// every knot velocity and interval jerk within its limit. Unlike a start at rest, a longer
-    /// duration need not help (the response to a start acceleration keeps its size in physical
-    /// units and its velocity grows with `T`), so without an acceptable duration the best one
-    /// seen is taken and the SQP decides.
+    /// the stretching loop from the kinematic bound (the straight line's and twice the quickest
+    /// stop's); accepted when every knot torque is at most 95 % of its limit and every interval's
+    /// jerk within its limit. Unlike a start at rest, a longer duration need not help (the
+    /// response to a start acceleration keeps its size in physical units and its velocity grows
+    /// with `T`), so without an acceptable duration the best one seen is taken and the SQP
+    /// decides. The knot velocities are not required within their limits (measured on 90
+    /// random moving starts on the three fixture robots: that drove the guess to up to three
+    /// times the optimal duration, median SQP iterations 22 instead of 18 on the IRB 1100).
     pub(super) fn robust_guess_moving<D: RobotDynamics + ?Sized>(
         &mut self,
         dynamics: &mut D,
@@ -87,10 +90,6 @@ impl Workspace {
                     let (a0, a1) = (self.z[self.ix(k, 2, j)], self.z[self.ix(k + 1, 2, j)]);
                     let jerk = (a1 - a0).abs() * big_n as f64 / (t * t * t);
                     worst = worst.max(jerk / self.jmax[j]);
-                    if k > 0 {
-                        let v = self.z[self.ix(k, 1, j)].abs() / t;
-                        worst = worst.max(v / self.vmax[j]);
-                    }
                 }
             }
             for k in 1..big_n {
@@ -123,6 +122,33 @@ impl Workspace {
         self.moving_guess_at(t);
         self.z[0] = t;
         Some(())
+    }
+
+    /// Puts the trial point `z_try` back on the start rows: the QP's step satisfies their
+    /// tangents at `u0`, off the rows by the tangents' error at the new `u`. Adding the
+    /// least-norm-jerk responses to that error in `v'_0` and `a'_0` (no net displacement,
+    /// ending at rest) restores the start rows exactly and keeps every other equality row (a
+    /// second-order correction along the search path).
+    pub(super) fn snap_start_rows(&mut self) {
+        let n = self.nv;
+        let t = self.duration(self.z_try[0]);
+        if !(t.is_finite() && t > 0.0) {
+            return;
+        }
+        let [hv, ha] = &self.start_shapes;
+        for j in 0..n {
+            let (iv, ia) = (self.ix(0, 1, j), self.ix(0, 2, j));
+            let dv = t * self.qd_start[j] - self.z_try[iv];
+            let da = t * t * self.qdd_start[j] - self.z_try[ia];
+            for k in 0..=self.big_n {
+                for kind in 0..3 {
+                    let i = self.ix(k, kind, j);
+                    self.z_try[i] += dv * hv[kind][k] + da * ha[kind][k];
+                }
+            }
+            self.z_try[iv] = t * self.qd_start[j];
+            self.z_try[ia] = t * t * self.qdd_start[j];
+        }
     }
 
     /// The exact torque of the start state against the (scaled) limits times `tolerance`; false

@@ -435,6 +435,9 @@ impl Workspace {
             for i in 0..self.nz {
                 self.z_try[i] = self.z[i] + alpha * self.d[i];
             }
+            if self.moving {
+                self.snap_start_rows();
+            }
             std::mem::swap(&mut self.z, &mut self.z_try);
             let (v, vm) = self.violation(dynamics);
             let f = self.objective(&self.z);
