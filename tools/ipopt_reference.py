@@ -352,6 +352,25 @@ def solve(bodies, q_start, q_goal, mass, com, big_n, jerk, t_guess, scale=1.0, q
     return dict(T=Tv, cpu_s=t_total, status=status, peak=peak, refinements=refinement, passed=status == "Solve_Succeeded" and peak <= TOL)
 
 
+def tomp_peak(bodies, q, scale=1.0):
+    """The exact-friction 1 kHz torque peak of tomp's own trajectory (a query's "knots", as the
+    moving_start example writes them) under this file's dynamics: an independent check."""
+    act = [b for b in bodies if b["type"] != "fixed"]
+    n = len(act)
+    qsym, vsym, asym = ca.SX.sym("q", n), ca.SX.sym("v", n), ca.SX.sym("a", n)
+    com = q.get("payload_com", [0, 0, 0])
+    tau_exact = ca.Function("tau_exact", [qsym, vsym, asym], [rnea(bodies, qsym, vsym, asym, q["payload_mass"], com, "exact")])
+    k = q["knots"]
+    t = q["duration"]
+    Q = np.array(k["q"]).reshape(-1, n).T
+    big_n = Q.shape[1] - 1
+    V = np.array(k["qd"]).reshape(-1, n).T * t
+    A = np.array(k["qdd"]).reshape(-1, n).T * t * t
+    tmax = scale * np.array([b["effort"] for b in act])
+    per, _ = exact_check(tau_exact, Q, V, A, t, big_n, tmax)
+    return float(per.max())
+
+
 def main():
     args = sys.argv[1:]
     opt = {"--intervals": "96", "--jerk": "5000", "--cache": None, "--qd-start": None, "--qdd-start": None}
@@ -400,6 +419,8 @@ def main():
         r = cache[key]
         refs.append(r)
         print(f"| {qi} | {q['payload_mass']:.2f} | {r['T']:.5f} | {r['cpu_s']:.1f} | {r['refinements']} | {r['peak']:.5f} | {r['status']}{'' if r['passed'] else ' (check failed)'} |", flush=True)
+        if "knots" in q:
+            print(f"|   tomp {q['duration']:.5f} s: its exact 1 kHz peak under these dynamics {tomp_peak(bodies, q):.5f} |", flush=True)
     print()
     print("| tomp run | queries | T / T_ref mean | max | min | tomp CPU median (ms) | IPOPT CPU median (s) |")
     print("| --- | --- | --- | --- | --- | --- | --- |")

@@ -12,7 +12,8 @@
 //! no payload (`PAYLOAD=kg`: a point mass at the flange); starts that are refused, or that the
 //! torque limits make infeasible, are drawn
 //! again. `OUT_JSON` lists every query with `q_start`, `qd_start`, `qdd_start`, `q_goal`,
-//! `payload_mass` and the accurate preset's `duration`, `status` and `cpu_ms`.
+//! `payload_mass` and the accurate preset's `duration`, `status`, `cpu_ms` and its trajectory's
+//! `knots` (`q`, `qd`, `qdd`, knot-major).
 #[path = "../benches/box_queries.rs"]
 mod box_queries;
 #[path = "common/cpu.rs"]
@@ -126,9 +127,10 @@ fn main() {
             rest.trajectory.duration,
             rest.status
         );
+        let tr = &sol.trajectory;
         rows.push(format!(
-            "{{\"q_start\": {q0:?}, \"qd_start\": {qd:?}, \"qdd_start\": {qdd:?}, \"q_goal\": {q1:?}, \"payload_mass\": {payload:?}, \"duration\": {:?}, \"status\": \"{:?}\", \"cpu_ms\": {cpu_ms:?}}}",
-            sol.trajectory.duration, sol.status
+            "{{\"q_start\": {q0:?}, \"qd_start\": {qd:?}, \"qdd_start\": {qdd:?}, \"q_goal\": {q1:?}, \"payload_mass\": {payload:?}, \"duration\": {:?}, \"status\": \"{:?}\", \"cpu_ms\": {cpu_ms:?}, \"knots\": {{\"q\": {:?}, \"qd\": {:?}, \"qdd\": {:?}}}}}",
+            tr.duration, sol.status, tr.q, tr.qd, tr.qdd
         ));
     }
     println!(

@@ -232,6 +232,16 @@
 //!   cannot place the short jerk-limited ramps into the plateau. One joint alone at its velocity
 //!   limit: within 0.1 % of the closed form on every fixture robot (`tests/closed_form.rs`).
 //!   BENCHMARKS.md has every robot and the commands.
+//! - Moving starts: on a start on the velocity plateau toward the goal within 0.02 % of the closed
+//!   form `T = d / v_max + sqrt(v_max / J)` on every fixture robot, and within 0.5 % of Ruckig from
+//!   moving starts of a prismatic axis (`tests/moving_start.rs`). Against IPOPT
+//!   (`tools/ipopt_reference.py` with the start velocities and accelerations of the
+//!   `moving_start` example's queries): 7 UR5e (3 with 5 kg) and 7 Panda (3 with 3 kg) random
+//!   moving starts, the accurate preset 0.04 … 0.45 % longer, and on one UR5e query 0.4 % shorter
+//!   (its trajectory passes the reference's own exact-friction 1 kHz check, peak 1.0006: IPOPT
+//!   stopped in a longer local optimum). Cost as from rest: 90 random moving starts on the three
+//!   fixture robots with the default settings, median 9, 10 and 18 SQP iterations (the same
+//!   queries from rest: 9, 10, 18), all `Solved`.
 //! - Cost: 1,000 random IRB 1100 queries (box to box and workspace-wide, 0-4 kg) with the
 //!   default settings: median 16 ms thread CPU per solve, p99 44 ms, 14 SQP iterations median.
 //! - Structured QP against Clarabel: 7.5x fewer instructions, durations within −0.006 … +0.012 %

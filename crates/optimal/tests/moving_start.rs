@@ -309,3 +309,33 @@ fn rest_to_rest_through_solve_state_is_solve() {
     let after = strip(ws.solve(&mut robot, &q0, &q1, &settings).unwrap());
     assert_eq!(fresh, after);
 }
+
+/// A warm start must begin in the moving start's state; one that does is solved.
+#[test]
+fn a_warm_start_must_begin_in_the_start_state() {
+    let mut ax = PrismaticAxes::uniform(1, 2.0, 1.0, 10.0);
+    let settings = Settings {
+        jerk_limit: 50.0,
+        ..Settings::default()
+    };
+    let mut ws = Workspace::new(1, &settings);
+    let (q, qd, qdd) = ([0.2], [0.5], [1.0]);
+    let start = StartState::new(&q, &qd, &qdd);
+    let rest = ws.solve(&mut ax, &[0.2], &[1.0], &settings).unwrap();
+    match ws.solve_state_from(&mut ax, &start, &[1.0], &rest.trajectory, &settings) {
+        Err(OptimalError::GuessStartMismatch {
+            what: "velocity",
+            joint: 0,
+            ..
+        }) => {}
+        other => panic!("{other:?}"),
+    }
+    let first = ws.solve_state(&mut ax, &start, &[1.0], &settings).unwrap();
+    assert_eq!(first.status, Status::Solved, "{}", first.message);
+    let again = ws
+        .solve_state_from(&mut ax, &start, &[1.0], &first.trajectory, &settings)
+        .unwrap();
+    assert_eq!(again.status, Status::Solved, "{}", again.message);
+    let (t0, t1) = (first.trajectory.duration, again.trajectory.duration);
+    assert!((t1 / t0 - 1.0).abs() < 1e-3, "{t0} vs {t1}");
+}
