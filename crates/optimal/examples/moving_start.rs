@@ -47,9 +47,11 @@ fn main() {
         robot.velocity_limit().to_vec(),
     );
     let accurate = Settings::preset(Preset::Accurate);
-    let mut fast = Settings::default();
     // VERBOSE=1 prints the SQP iterations of the default settings' moving solves.
-    fast.verbose = std::env::var("VERBOSE").is_ok();
+    let fast = Settings {
+        verbose: std::env::var("VERBOSE").is_ok(),
+        ..Settings::default()
+    };
     let (mut ws_acc, mut ws_fast) = (Workspace::new(n, &accurate), Workspace::new(n, &fast));
     let mut rng = rand_chacha::ChaCha8Rng::seed_from_u64(seed);
     let (mut rows, mut cpu_moving, mut cpu_rest) = (Vec::new(), Vec::new(), Vec::new());
