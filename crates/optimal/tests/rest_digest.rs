@@ -2,6 +2,11 @@
 //! duration printed with `{:?}` and one hash over the bits of every returned number. Run with
 //! `--ignored --nocapture` before and after a change that must leave rest-to-rest solves bit for
 //! bit identical, and compare the two outputs.
+//!
+//! Recorded for the moving start (`Workspace::solve_state`): the same 50 durations and the digest
+//! `0xf3ca5deac6e15d95` before and after (x86_64 Linux). Also identical in every field but the
+//! CPU time: the `robustness` example's `OUT_JSON` of 200 IRB 1100 queries (default settings,
+//! `200 mixed`) and of 30 with `PRESET=fine`, built from the commit before and after.
 
 use rand::{Rng, SeedableRng};
 use tomp_dynamics::Model;
