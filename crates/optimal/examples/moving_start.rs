@@ -8,10 +8,9 @@
 //! ```
 //!
 //! Each query: start and goal uniform in the middle 60 % of each joint's range (within ±3 rad),
-//! start velocity uniform within ±60 % of the limit, start acceleration uniform within ±4 rad/s²,
-//! no payload (`PAYLOAD=kg`: a point mass at the flange); starts that are refused, or that the
-//! torque limits make infeasible, are drawn
-//! again. `OUT_JSON` lists every query with `q_start`, `qd_start`, `qdd_start`, `q_goal`,
+//! start velocity uniform within ±60 % of the limit (`V_FRAC`), start acceleration uniform within
+//! ±4 rad/s² (`A_MAX`), no payload (`PAYLOAD=kg`: a point mass at the flange); starts that are
+//! refused, or that the torque limits make infeasible, are drawn again. `OUT_JSON` lists every query with `q_start`, `qd_start`, `qdd_start`, `q_goal`,
 //! `payload_mass` and the accurate preset's `duration`, `status`, `cpu_ms` and its trajectory's
 //! `knots` (`q`, `qd`, `qdd`, knot-major).
 #[path = "../benches/box_queries.rs"]
@@ -40,6 +39,15 @@ fn main() {
         .and_then(|s| s.parse().ok())
         .unwrap_or(0.0);
     robot.set_payload(payload, [0.0; 3]).expect("PAYLOAD");
+    // V_FRAC and A_MAX: the start velocity's fraction of the limit (0.6) and the start
+    // acceleration's bound (4 rad/s²).
+    let env = |k: &str, d: f64| -> f64 {
+        std::env::var(k)
+            .ok()
+            .and_then(|s| s.parse().ok())
+            .unwrap_or(d)
+    };
+    let (v_frac, a_max) = (env("V_FRAC", 0.6), env("A_MAX", 4.0));
     let n = robot.nv();
     let (lo, hi, vl) = (
         robot.lower().to_vec(),
@@ -69,16 +77,20 @@ fn main() {
         };
         let (q0, q1) = (pos(&mut rng), pos(&mut rng));
         let qd: Vec<f64> = (0..n)
-            .map(|j| vl[j] * 0.6 * (2.0 * rng.random::<f64>() - 1.0))
+            .map(|j| vl[j] * v_frac * (2.0 * rng.random::<f64>() - 1.0))
             .collect();
         let qdd: Vec<f64> = (0..n)
-            .map(|_| 4.0 * (2.0 * rng.random::<f64>() - 1.0))
+            .map(|_| a_max * (2.0 * rng.random::<f64>() - 1.0))
             .collect();
         let start = StartState::new(&q0, &qd, &qdd);
         let t0 = thread_cpu_ns();
-        let Ok(sol) = ws_acc.solve_state(&mut robot, &start, &q1, &accurate) else {
-            refused += 1;
-            continue;
+        let sol = match ws_acc.solve_state(&mut robot, &start, &q1, &accurate) {
+            Ok(sol) => sol,
+            Err(e) => {
+                eprintln!("refused: {e}");
+                refused += 1;
+                continue;
+            }
         };
         let t1 = thread_cpu_ns();
         if sol.status != Status::Solved {

@@ -32,10 +32,20 @@ impl Workspace {
                     // Tighten both knots below what they carry now: a knot row that is not
                     // active would not move the interior peak otherwise (a reversal inside the
                     // interval, where the exact Coulomb term jumps, peaks between the knots).
+                    // The first interval of a moving start has one knot fixed by the start
+                    // state: the other carries the whole correction, tightened by the cube of
+                    // the excess (measured: a Panda start at 97 % of its torque limit peaking at
+                    // 1.004 a quarter into the first interval still failed after six refinements
+                    // with the plain factor).
+                    let tu_k = if self.moving && k == 0 {
+                        tu * tu * tu
+                    } else {
+                        tu
+                    };
                     for kk in [k, k + 1] {
                         let i = kk * n + j;
                         let carried = self.knot_util[i].max(0.5);
-                        self.tau_fac[i] = self.tau_fac[i].min(carried) / tu * (1.0 - 2e-4);
+                        self.tau_fac[i] = self.tau_fac[i].min(carried) / tu_k * (1.0 - 2e-4);
                     }
                     any = true;
                 }
