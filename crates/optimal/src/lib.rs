@@ -86,7 +86,8 @@
 //! `v'_0` and `a'_0` (a second-order correction that keeps every other equality row): without
 //! it the rows' curvature (`a'_0 ∝ 1/u`) cut the steps in `T` to a few per cent, and random
 //! moving starts took 17 SQP iterations (median, Panda and UR5e) instead of the 9-10 of the same
-//! queries from rest, which they take with it. Refused before any
+//! queries from rest, which they take with it. The start state fixes the first interval's first
+//! knot, so a torque excess on that interval tightens its other knot by the cube of the excess. Refused before any
 //! iteration, each naming the joint ([`OptimalError`]): a start velocity over its limit; a joint
 //! still accelerating outward whose velocity, braking at the jerk bound, peaks at
 //! `\dot q_s + \mathrm{sign}(\ddot q_s)\,\ddot q_s^2 / (2J)` over the limit; a start outside the
