@@ -32,10 +32,20 @@ impl Workspace {
                     // Tighten both knots below what they carry now: a knot row that is not
                     // active would not move the interior peak otherwise (a reversal inside the
                     // interval, where the exact Coulomb term jumps, peaks between the knots).
+                    // The first interval of a moving start has one knot fixed by the start
+                    // state: the other carries the whole correction, tightened by the cube of
+                    // the excess (measured: a Panda start at 97 % of its torque limit peaking at
+                    // 1.004 a quarter into the first interval still failed after six refinements
+                    // with the plain factor).
+                    let tu_k = if self.moving && k == 0 {
+                        tu * tu * tu
+                    } else {
+                        tu
+                    };
                     for kk in [k, k + 1] {
                         let i = kk * n + j;
                         let carried = self.knot_util[i].max(0.5);
-                        self.tau_fac[i] = self.tau_fac[i].min(carried) / tu * (1.0 - 2e-4);
+                        self.tau_fac[i] = self.tau_fac[i].min(carried) / tu_k * (1.0 - 2e-4);
                     }
                     any = true;
                 }
@@ -128,7 +138,9 @@ impl Workspace {
                     .max(jk.abs() / settings.jerk_limit_of(j));
                 // Velocity reversals: the exact Coulomb torque jumps there, so both one-sided
                 // limits are checked (only the side after the start and before the goal at the
-                // ends of the motion, where the joint rests).
+                // ends of the motion: at the goal the joint rests; a start at zero velocity that
+                // accelerates is checked on the side it moves to, and a start in motion is a
+                // knot with its own velocity's exact sign, no reversal).
                 let (roots, count) = velocity_roots(v0, a0, jk, h);
                 for &(tau, before, after) in &roots[..count] {
                     let at_start = k == 0 && tau == 0.0;
