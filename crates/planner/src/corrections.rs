@@ -35,6 +35,13 @@ const TORQUE_GUARD: f64 = 0.01;
 /// Passes of the torque correction.
 const TORQUE_PASSES: usize = 2;
 
+/// A torque pass is kept unless its peak is over the one before by more than this (relative).
+/// A pass often leaves the peak where it was (its sample is one the bounds cannot move) while it
+/// lowers the others; kept or undone by a strict comparison, a change of the peak by a rounding
+/// error decided whether the second pass ran, and with it how much the slow-down had to do (a
+/// start moved by 1e-4 rad changed UR5e durations by up to 1.7 %).
+const TORQUE_KEEP_TOLERANCE: f64 = 1e-3;
+
 impl Planner {
     /// The corrections of the prediction in `out.primitive`, whose decode at time scaling 1 is in
     /// `s.dec`, toward `goal` peak torque utilisation: the path and speed correction
@@ -172,9 +179,9 @@ impl Planner {
     /// toward `goal` utilisation at every sample over it, met by the smallest weight change
     /// that keeps the end state, the joint limits and (unless the speed is far over) the speed
     /// limits; re-decoded and checked with full RNEA. `Some(check)` when it lowered the torque
-    /// peak without leaving the joint limits (its decode and check in `s`), `None` when no
-    /// sample was over or it did not help (the linearisation failed: the weights before and
-    /// their checked decode are back).
+    /// peak, or left it within [`TORQUE_KEEP_TOLERANCE`], without leaving the joint limits (its
+    /// decode and check in `s`), `None` when no sample was over or it raised the peak (the
+    /// linearisation failed: the weights before and their checked decode are back).
     pub(crate) fn torque_pass(
         &self,
         s: &mut PlanScratch,
@@ -208,7 +215,7 @@ impl Planner {
         let kept = s.keep_decode(&mut out.trajectory.tau);
         self.decode(&out.primitive, 1.0, s)?;
         let check = self.full_check(s, &mut out.trajectory.tau);
-        if check.0 >= peak || self.position_violation(s).is_some() {
+        if check.0 > peak * (1.0 + TORQUE_KEEP_TOLERANCE) || self.position_violation(s).is_some() {
             out.primitive.weights.data.copy_from_slice(&s.backup);
             s.restore_decode(&mut out.trajectory.tau, kept);
             return Ok(None);

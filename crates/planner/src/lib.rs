@@ -61,8 +61,10 @@
 //! 6. **Local slow-down** ([`PlanSettings::slowdown_ramp`], `slowdown.rs`) if
 //!    \(u > 1 + \text{margin}\) or a velocity limit is exceeded: the time is stretched only
 //!    around the offending samples (dmp3's [`tomp_dmp3::TimeWarp`]: \(t(s) = \theta\int_0^s w\),
-//!    a plateau \(w = \) the factor each cluster of samples needs, from the exact split below,
-//!    with \(C^2\) ramps), re-decoded and re-checked with full RNEA, at most three passes. A
+//!    a plateau \(w = \) the largest factor its samples need, from the exact split below, over
+//!    each plateau of the partition of least total time, with \(C^2\) ramps), re-decoded and
+//!    re-checked with full RNEA, at most three passes. Every factor is the exact root plus a
+//!    margin that grows from zero with the excess, so the duration is continuous in the query. A
 //!    time-optimal motion is torque-limited in its speed-up and slow-down and often
 //!    speed-limited in between, so a peak in one phase no longer slows the others.
 //!    **Uniform time scaling** if that is not enough (the warp is dropped): slowing by \(s\)

@@ -22,6 +22,12 @@ use tomp_dynamics::{Data, Friction, Model};
 /// most of them).
 const VELOCITY_GUARD: f64 = 1e-4;
 
+/// Regula falsi steps of [`TorqueSplit::refine_root`] at most.
+const ROOT_STEPS: usize = 8;
+
+/// [`TorqueSplit::refine_root`] stops once the peak is this close under the allowed one.
+const ROOT_TOLERANCE: f64 = 1e-9;
+
 /// Per-sample split of the torque into its time-scaling classes; sized once, reused.
 #[derive(Clone, Debug)]
 pub struct TorqueSplit {
@@ -185,12 +191,14 @@ impl TorqueSplit {
         self.min_scale_over(k..k + 1, model, limits, vmax, allowed, 1.0, s_max, tol)
     }
 
-    /// Smallest `s` in `[1, s_max]` (to relative tolerance `tol`) with peak torque utilisation
-    /// at most `allowed` and velocity utilisation at most 1, or `None` if even `s_max` fails.
+    /// Smallest `s` in `[1, s_max]` with peak torque utilisation at most `allowed` and velocity
+    /// utilisation at most 1, or `None` if even `s_max` fails.
     ///
     /// Feasibility need not be monotone in `s` (gravity and friction do not scale), so the search
-    /// first walks a geometric grid to the first feasible factor, then bisects the bracket below it;
-    /// the returned factor is always one that was evaluated feasible.
+    /// first walks a geometric grid to the first feasible factor, then bisects the bracket below it
+    /// to relative width `tol` and finds the root in that bracket (`refine_root`): the factor
+    /// moves continuously with the samples. The returned factor is always one that was evaluated
+    /// feasible.
     pub fn min_scale(
         &mut self,
         model: &Model,
@@ -270,6 +278,70 @@ impl TorqueSplit {
             let mid = 0.5 * (lo + hi);
             if ok(self, mid) { hi = mid } else { lo = mid }
         }
-        Some(hi)
+        Some(self.refine_root(range, model, limits, allowed, (lo, hi), s_vel))
+    }
+
+    /// The bracket `(lo, hi)` of the bisection (`hi` feasible, `lo` not) narrowed to the root
+    /// itself, so that the factor is a continuous function of the samples: the bisection alone
+    /// leaves it on a grid of relative step `tol`, and a torque moved by a hair then moves the
+    /// factor by a whole step (a duration cliff of up to `tol`).
+    ///
+    /// The velocity bound is exact: when `s_vel` lies in the bracket and its torque is within,
+    /// it is the answer. Otherwise the root of \(f(s) = u(s) - \text{allowed}\) (\(u\) the peak
+    /// utilisation) is found by regula falsi in \(x = 1/s^2\), in which the rigid torque
+    /// \(a_k x + g_k\) is affine and the viscous friction \(\propto \sqrt x\) nearly so: one
+    /// (sample, joint) setting the peak makes the first step land within rounding of the root.
+    /// The Illinois rule (the retained end's value halved) keeps the convergence superlinear when
+    /// the peak changes sample inside the bracket. Returns a factor evaluated feasible.
+    #[allow(clippy::too_many_arguments)]
+    fn refine_root(
+        &mut self,
+        range: std::ops::Range<usize>,
+        model: &Model,
+        limits: &[f64],
+        allowed: f64,
+        (mut lo, mut hi): (f64, f64),
+        s_vel: f64,
+    ) -> f64 {
+        let f = |this: &mut Self, s: f64| {
+            this.peak_utilization_in(range.clone(), model, limits, s) - allowed
+        };
+        if lo < s_vel && s_vel <= hi {
+            if f(self, s_vel) <= 0.0 {
+                return s_vel;
+            }
+            lo = s_vel;
+        }
+        let (mut f_lo, mut f_hi) = (f(self, lo), f(self, hi));
+        if !(f_lo > 0.0 && f_hi <= 0.0) {
+            return hi;
+        }
+        let mut side = 0i8;
+        for _ in 0..ROOT_STEPS {
+            if f_hi > -ROOT_TOLERANCE || hi / lo - 1.0 < 1e-12 {
+                break;
+            }
+            let (x_lo, x_hi) = (1.0 / (lo * lo), 1.0 / (hi * hi));
+            let x = x_hi + (x_lo - x_hi) * (-f_hi / (f_lo - f_hi));
+            let s = (1.0 / x.sqrt()).clamp(lo, hi);
+            if !(s > lo && s < hi) {
+                break;
+            }
+            let v = f(self, s);
+            if v <= 0.0 {
+                (hi, f_hi) = (s, v);
+                if side == 1 {
+                    f_lo *= 0.5;
+                }
+                side = 1;
+            } else {
+                (lo, f_lo) = (s, v);
+                if side == -1 {
+                    f_hi *= 0.5;
+                }
+                side = -1;
+            }
+        }
+        hi
     }
 }

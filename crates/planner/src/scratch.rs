@@ -47,6 +47,11 @@ pub struct PlanScratch {
     pub(crate) fallback: FallbackScratch,
     /// The local slow-down of the current decode (empty: none).
     pub(crate) warp: TimeWarp,
+    /// The samples one pass of the local slow-down slows: (phase, extra stretch).
+    pub(crate) needs: Vec<(f64, f64)>,
+    /// The local slow-down's plateau partition: the cost of the best partition of the first
+    /// `i` needing samples and the start of its last plateau.
+    pub(crate) plateau_cost: Vec<(f64, usize)>,
     /// Segments one pass of the local slow-down is adding.
     pub(crate) pending: Vec<tomp_dmp3::WarpSegment>,
     /// What the current plan has done so far.
@@ -165,6 +170,8 @@ impl PlanScratch {
             fallback: FallbackScratch::default(),
             warp: TimeWarp::with_capacity(WARP_CAPACITY),
             pending: Vec::with_capacity(MAX_CLUSTERS + 1),
+            needs: Vec::with_capacity(cap),
+            plateau_cost: Vec::with_capacity(cap + 1),
             work: PlanWork::default(),
             peak_split: TorqueSplit::new(d, 1),
             epoch: 0,

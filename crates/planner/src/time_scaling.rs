@@ -8,13 +8,19 @@ use crate::io::PlanOutput;
 use crate::planner::Planner;
 use crate::scratch::PlanScratch;
 use crate::settings::TimeScaling;
+use crate::tuning::with_margin;
 
 /// Raises of the time scaling by the check between the samples before the plan is refused.
 const BETWEEN_RAISES: usize = 20;
 
-/// A raise for a torque peak between the samples aims this far (utilisation) under the allowed
-/// peak (the samples move when the motion is re-decoded).
-const BETWEEN_GUARD: f64 = 0.001;
+/// The largest margin (relative) of a raise for a torque peak between the samples over the factor
+/// that puts it on the allowed peak ([`with_margin`]: the samples move when the motion is
+/// re-decoded; about the 0.001 utilisation it once aimed under the allowed peak).
+const BETWEEN_GUARD: f64 = 5e-4;
+
+/// The largest margin (relative) of the uniform factor over the one that puts the peak on the
+/// goal ([`with_margin`]; the re-decoded samples fall between the old ones).
+const UNIFORM_GUARD: f64 = 5e-4;
 
 /// The smallest first raise of the time scaling by the check between the samples (relative);
 /// each further raise of the same plan at least doubles it. A fixed smallest step makes the
@@ -107,7 +113,6 @@ impl Planner {
             match self.uniform_scaling(s, out, g, s_max, joint)? {
                 Ok(found) => return Ok(found),
                 Err(_) if !s.warp.segments.is_empty() => {
-                    // No admissible factor on top of the warp: the uniform rule alone.
                     s.warp.clear();
                     self.decode(&out.primitive, 1.0, s)?;
                     joint = self.full_check(s, &mut out.trajectory.tau).1;
@@ -157,8 +162,11 @@ impl Planner {
                 max_scale: st.max_time_scaling,
             }));
         };
+        f = with_margin(f, UNIFORM_GUARD).min(s_max);
         // Re-decode at the chosen factor and check again with full RNEA at every sample
-        // (the new samples fall between the old ones); raise the factor slightly if needed.
+        // (the new samples fall between the old ones); a peak still over raises the factor by
+        // what the exact split of the new samples asks for (with its margin), so the factor
+        // stays continuous in the plan (a fixed step would be a cliff of that step).
         let mut ok = false;
         for _ in 0..20 {
             self.decode(&out.primitive, f, s)?;
@@ -171,7 +179,21 @@ impl Planner {
             if f >= s_max {
                 break;
             }
-            f = (f * (1.0 + 2.0 * st.scaling_tolerance).max(1.002)).min(s_max);
+            s.compute_split();
+            let more = s.split.min_scale_in(
+                &s.full,
+                &self.tau_max,
+                &self.qd_max,
+                allowed,
+                1.0,
+                s_max / f,
+                st.scaling_tolerance,
+            );
+            let Some(more) = more else {
+                f = s_max;
+                continue;
+            };
+            f = (f * with_margin(more, UNIFORM_GUARD).max(1.0 + 1e-6)).min(s_max);
         }
         if !ok {
             return Ok(Err(PlanError::Infeasible {
@@ -223,8 +245,9 @@ impl Planner {
             }
             // A torque peak between the samples: the factor its own exact split asks for.
             let need = (fine.peak > cap && fine.peak >= peak)
-                .then(|| self.between_peak_need(s, &fine, cap - BETWEEN_GUARD, s_max / scale))
-                .flatten();
+                .then(|| self.between_peak_need(s, &fine, cap, s_max / scale))
+                .flatten()
+                .map(|n| with_margin(n, BETWEEN_GUARD));
             let step = need.unwrap_or(over.sqrt()).max(fast).max(1.0 + floor);
             floor *= 2.0;
             scale = (scale * step).min(s_max);

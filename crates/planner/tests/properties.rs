@@ -179,3 +179,107 @@ fn random_requests_with_the_fallback_on_are_answered_and_checked() {
     eprintln!("{ok} plans ({sources:?} learned / optimal / at rest)");
     assert!(sources[1] > 0, "no query took the fallback");
 }
+
+/// Whether `a` and `b` plan alike: the same source, durations within `1e-6` relative.
+fn alike(a: &tomp_planner::PlanOutput, b: &tomp_planner::PlanOutput) -> bool {
+    a.source == b.source && (a.duration - b.duration).abs() <= 1e-6 * a.duration.max(b.duration)
+}
+
+/// The plan is continuous in its inputs: a start read from encoders is never the exact start,
+/// and a plan that sits on a pass/fail boundary of one of its stages (a correction that lands on
+/// the limit, a slow-down that takes one plateau or two) must not jump to a much slower
+/// alternative for a change of its input by a rounding error. For random queries in the trained
+/// range (away from the novelty threshold, where the source changes by design), each input in
+/// turn is moved by 1e-9 both ways, and along a random move of the start (+-0.02 rad, so that
+/// the segment crosses some boundaries) the two ends are bisected toward the largest duration
+/// change down to 1e-9 apart: a cliff on that segment is found there (a fixed 0.25 % margin of
+/// the local slow-down, what it had before, fails here).
+#[test]
+fn a_change_of_an_input_by_1e_9_changes_neither_the_duration_nor_the_source() {
+    // The default settings, no torque margin, and no margin nor torque correction: a share of
+    // the stand-in plans is then slowed down (the local slow-down and the uniform factor decide).
+    let planner = |torque_margin: f64, max_torque_correction: f64| {
+        Planner::from_trained(standin().clone())
+            .unwrap()
+            .with_settings(PlanSettings {
+                fallback: Fallback::Refuse,
+                torque_margin,
+                max_torque_correction,
+                ..PlanSettings::default()
+            })
+            .unwrap()
+    };
+    let input = |x: &[f64]| PlanInput::new(x[..6].to_vec(), x[6..12].to_vec(), x[12]);
+    let mut rng = ChaCha8Rng::seed_from_u64(31);
+    let (mut compared, mut slowed) = (0, 0);
+    for (p, q) in [planner(0.05, 1.0), planner(0.0, 1.0), planner(0.0, 0.0)]
+        .iter()
+        .flat_map(|p| queries(40, 7).into_iter().map(move |q| (p, q)))
+    {
+        let threshold = p.settings().novelty_threshold;
+        let x0: Vec<f64> = q
+            .q_start
+            .iter()
+            .chain(&q.q_goal)
+            .copied()
+            .chain([q.payload.mass])
+            .collect();
+        let Ok(base) = p.plan(&input(&x0)) else {
+            continue;
+        };
+        if (base.novelty - threshold).abs() <= 0.01 * threshold {
+            continue;
+        }
+        compared += 1;
+        slowed += usize::from(base.time_scaling > 1.0 || !base.time_warp.is_empty());
+        for i in 0..x0.len() {
+            for step in [1e-9, -1e-9] {
+                let mut x = x0.clone();
+                x[i] += step;
+                let out = p.plan(&input(&x)).unwrap();
+                assert!(
+                    alike(&base, &out),
+                    "input {i} moved by {step}: {:?} {} s -> {:?} {} s",
+                    base.source,
+                    base.duration,
+                    out.source,
+                    out.duration
+                );
+            }
+        }
+        // The start moved; the segment's ends bisected toward the largest change.
+        let mut x1 = x0.clone();
+        for v in &mut x1[..6] {
+            *v += rng.random_range(-2e-2..2e-2);
+        }
+        let Ok(b) = p.plan(&input(&x1)) else {
+            continue;
+        };
+        let (mut lo, mut hi, mut a, mut b) = (x0.clone(), x1, base, b);
+        while lo.iter().zip(&hi).any(|(u, v)| (u - v).abs() > 1e-9) {
+            if alike(&a, &b) && (a.duration - b.duration).abs() <= 1e-9 * a.duration {
+                break;
+            }
+            let mid: Vec<f64> = lo.iter().zip(&hi).map(|(u, v)| 0.5 * (u + v)).collect();
+            let m = p.plan(&input(&mid)).unwrap();
+            if (m.duration - a.duration).abs() >= (b.duration - m.duration).abs() {
+                (hi, b) = (mid, m);
+            } else {
+                (lo, a) = (mid, m);
+            }
+        }
+        assert!(
+            alike(&a, &b),
+            "a cliff at {lo:?}: {:?} {} s, 1e-9 away {:?} {} s",
+            a.source,
+            a.duration,
+            b.source,
+            b.duration
+        );
+    }
+    eprintln!("{compared} queries compared, {slowed} of them slowed down");
+    assert!(
+        compared >= 100 && slowed >= 8,
+        "{compared} compared, {slowed} slowed"
+    );
+}
