@@ -23,9 +23,11 @@ const BETWEEN_GUARD: f64 = 5e-4;
 const UNIFORM_GUARD: f64 = 5e-4;
 
 /// The smallest first raise of the time scaling by the check between the samples (relative);
-/// each further raise of the same plan at least doubles it. A fixed smallest step makes the
-/// duration jump by that step when a query's peak crosses the cap by a hair: with 0.2 %, a start
-/// moved by an encoder's 1e-4 rad changed 7 of 1,000 4.1 plans by 0.2 %.
+/// each further raise of the same plan at least doubles it. Below it the least raise is the
+/// excess itself (doubling too): a fixed smallest step makes the duration jump by that step when
+/// a query's peak crosses the cap by a hair (with 0.2 %, a start moved by an encoder's 1e-4 rad
+/// changed 7 of 1,000 4.1 plans by 0.2 %), and a least raise that shrinks with the excess does
+/// not, while a peak that stays over still gets raises that double.
 const BETWEEN_FIRST_STEP: f64 = 2e-4;
 
 /// What the time scaling aims at: the torque utilisation no sample may exceed (`allowed`,
@@ -211,7 +213,8 @@ impl Planner {
     /// check `check`) at the check rate; a peak there raises the factor. Slowing down lowers the
     /// inertial torque as 1/f^2 (not the gravity part, and a sample may move closer to a peak):
     /// the step is the square root of the excess (the whole excess being inertial), or what the
-    /// peak's own split asks for, at least [`BETWEEN_FIRST_STEP`] doubling with every raise, and
+    /// peak's own split asks for, at least the smaller of [`BETWEEN_FIRST_STEP`] and the excess,
+    /// both doubling with every raise, and
     /// both checks must pass at the new factor. With `ToLimit` the states between the samples
     /// are held to its target as the samples are (a torque peak between two samples can be a
     /// few percent over them); `Prolong`'s goal is the allowed peak itself. Returns the factor,
@@ -233,7 +236,7 @@ impl Planner {
         let s_max = st.max_time_scaling / s.warp.total();
         let cap = goal.min(allowed);
         let mut fine = self.between_samples_first(s, &out.trajectory.tau, cap);
-        let mut floor = BETWEEN_FIRST_STEP;
+        let (mut floor, mut grow) = (BETWEEN_FIRST_STEP, 1.0);
         for _ in 0..BETWEEN_RAISES {
             let over = peak.max(fine.peak) / cap;
             let fast = vpeak.max(fine.vpeak);
@@ -248,8 +251,10 @@ impl Planner {
                 .then(|| self.between_peak_need(s, &fine, cap, s_max / scale))
                 .flatten()
                 .map(|n| with_margin(n, BETWEEN_GUARD));
-            let step = need.unwrap_or(over.sqrt()).max(fast).max(1.0 + floor);
+            let least = floor.min(grow * (over - 1.0).max(fast - 1.0).max(0.0));
+            let step = need.unwrap_or(over.sqrt()).max(fast).max(1.0 + least);
             floor *= 2.0;
+            grow *= 2.0;
             scale = (scale * step).min(s_max);
             self.decode(&out.primitive, scale, s)?;
             // A state still over near the last peak: no need to look further at this factor.
