@@ -8,18 +8,26 @@ use crate::io::PlanOutput;
 use crate::planner::Planner;
 use crate::scratch::PlanScratch;
 use crate::settings::TimeScaling;
+use crate::tuning::with_margin;
 
 /// Raises of the time scaling by the check between the samples before the plan is refused.
 const BETWEEN_RAISES: usize = 20;
 
-/// A raise for a torque peak between the samples aims this far (utilisation) under the allowed
-/// peak (the samples move when the motion is re-decoded).
-const BETWEEN_GUARD: f64 = 0.001;
+/// The largest margin (relative) of a raise for a torque peak between the samples over the factor
+/// that puts it on the allowed peak ([`with_margin`]: the samples move when the motion is
+/// re-decoded; about the 0.001 utilisation it once aimed under the allowed peak).
+const BETWEEN_GUARD: f64 = 5e-4;
+
+/// The largest margin (relative) of the uniform factor over the one that puts the peak on the
+/// goal ([`with_margin`]; the re-decoded samples fall between the old ones).
+const UNIFORM_GUARD: f64 = 5e-4;
 
 /// The smallest first raise of the time scaling by the check between the samples (relative);
-/// each further raise of the same plan at least doubles it. A fixed smallest step makes the
-/// duration jump by that step when a query's peak crosses the cap by a hair: with 0.2 %, a start
-/// moved by an encoder's 1e-4 rad changed 7 of 1,000 4.1 plans by 0.2 %.
+/// each further raise of the same plan at least doubles it. Below it the least raise is the
+/// excess itself (doubling too): a fixed smallest step makes the duration jump by that step when
+/// a query's peak crosses the cap by a hair (with 0.2 %, a start moved by an encoder's 1e-4 rad
+/// changed 7 of 1,000 4.1 plans by 0.2 %), and a least raise that shrinks with the excess does
+/// not, while a peak that stays over still gets raises that double.
 const BETWEEN_FIRST_STEP: f64 = 2e-4;
 
 /// What the time scaling aims at: the torque utilisation no sample may exceed (`allowed`,
@@ -107,7 +115,6 @@ impl Planner {
             match self.uniform_scaling(s, out, g, s_max, joint)? {
                 Ok(found) => return Ok(found),
                 Err(_) if !s.warp.segments.is_empty() => {
-                    // No admissible factor on top of the warp: the uniform rule alone.
                     s.warp.clear();
                     self.decode(&out.primitive, 1.0, s)?;
                     joint = self.full_check(s, &mut out.trajectory.tau).1;
@@ -157,8 +164,11 @@ impl Planner {
                 max_scale: st.max_time_scaling,
             }));
         };
+        f = with_margin(f, UNIFORM_GUARD).min(s_max);
         // Re-decode at the chosen factor and check again with full RNEA at every sample
-        // (the new samples fall between the old ones); raise the factor slightly if needed.
+        // (the new samples fall between the old ones); a peak still over raises the factor by
+        // what the exact split of the new samples asks for (with its margin), so the factor
+        // stays continuous in the plan (a fixed step would be a cliff of that step).
         let mut ok = false;
         for _ in 0..20 {
             self.decode(&out.primitive, f, s)?;
@@ -171,7 +181,21 @@ impl Planner {
             if f >= s_max {
                 break;
             }
-            f = (f * (1.0 + 2.0 * st.scaling_tolerance).max(1.002)).min(s_max);
+            s.compute_split();
+            let more = s.split.min_scale_in(
+                &s.full,
+                &self.tau_max,
+                &self.qd_max,
+                allowed,
+                1.0,
+                s_max / f,
+                st.scaling_tolerance,
+            );
+            let Some(more) = more else {
+                f = s_max;
+                continue;
+            };
+            f = (f * with_margin(more, UNIFORM_GUARD).max(1.0 + 1e-6)).min(s_max);
         }
         if !ok {
             return Ok(Err(PlanError::Infeasible {
@@ -189,7 +213,8 @@ impl Planner {
     /// check `check`) at the check rate; a peak there raises the factor. Slowing down lowers the
     /// inertial torque as 1/f^2 (not the gravity part, and a sample may move closer to a peak):
     /// the step is the square root of the excess (the whole excess being inertial), or what the
-    /// peak's own split asks for, at least [`BETWEEN_FIRST_STEP`] doubling with every raise, and
+    /// peak's own split asks for, at least the smaller of [`BETWEEN_FIRST_STEP`] and the excess,
+    /// both doubling with every raise, and
     /// both checks must pass at the new factor. With `ToLimit` the states between the samples
     /// are held to its target as the samples are (a torque peak between two samples can be a
     /// few percent over them); `Prolong`'s goal is the allowed peak itself. Returns the factor,
@@ -211,7 +236,7 @@ impl Planner {
         let s_max = st.max_time_scaling / s.warp.total();
         let cap = goal.min(allowed);
         let mut fine = self.between_samples_first(s, &out.trajectory.tau, cap);
-        let mut floor = BETWEEN_FIRST_STEP;
+        let (mut floor, mut grow) = (BETWEEN_FIRST_STEP, 1.0);
         for _ in 0..BETWEEN_RAISES {
             let over = peak.max(fine.peak) / cap;
             let fast = vpeak.max(fine.vpeak);
@@ -223,10 +248,13 @@ impl Planner {
             }
             // A torque peak between the samples: the factor its own exact split asks for.
             let need = (fine.peak > cap && fine.peak >= peak)
-                .then(|| self.between_peak_need(s, &fine, cap - BETWEEN_GUARD, s_max / scale))
-                .flatten();
-            let step = need.unwrap_or(over.sqrt()).max(fast).max(1.0 + floor);
+                .then(|| self.between_peak_need(s, &fine, cap, s_max / scale))
+                .flatten()
+                .map(|n| with_margin(n, BETWEEN_GUARD));
+            let least = floor.min(grow * (over - 1.0).max(fast - 1.0).max(0.0));
+            let step = need.unwrap_or(over.sqrt()).max(fast).max(1.0 + least);
             floor *= 2.0;
+            grow *= 2.0;
             scale = (scale * step).min(s_max);
             self.decode(&out.primitive, scale, s)?;
             // A state still over near the last peak: no need to look further at this factor.
