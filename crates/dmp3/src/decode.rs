@@ -3,13 +3,13 @@
 
 use serde::{Deserialize, Serialize};
 
-use crate::dispatch::cpu_dispatch;
 use crate::hermite::{interp_all, locate};
 use crate::linalg::dot;
 use crate::model::{Gains, Transition};
 use crate::types::check_len;
 use crate::warp::TimeWarp;
 use crate::{Dmp, Error, Primitive, Trajectory};
+use tomp_simd::cpu_dispatch;
 
 /// Options of a decode.
 #[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]

@@ -9,9 +9,9 @@
 //! product, the transition's left-to-right sums), so the grid is the same bit for bit (tested in
 //! `tests/grid_reuse.rs` against the uncached decode).
 
-use crate::dispatch::cpu_dispatch;
 use crate::model::{Gains, Transition};
 use crate::{Dmp, Primitive};
+use tomp_simd::cpu_dispatch;
 
 /// Lanes the joint loops are padded to.
 const LANES: usize = 4;

@@ -2,7 +2,7 @@
 //! interval (value and first three derivatives at each) to any point of it, and the kernel that
 //! interpolates every joint at once.
 
-use crate::dispatch::cpu_dispatch;
+use tomp_simd::cpu_dispatch;
 
 /// Hermite interpolation on one RK4 interval: `H[d][m]` maps the 8 scaled node values
 /// `[L0, h L1, h^2 L2, h^3 L3, R0, h R1, h^2 R2, h^3 R3]` (value and first three derivatives at

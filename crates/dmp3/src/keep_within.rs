@@ -4,7 +4,6 @@
 
 use std::borrow::Cow;
 
-use crate::dispatch::cpu_dispatch;
 use crate::limits::{
     ActiveSet, CorrectionMetric, LimitCorrection, LimitScratch, NodeBound, PathLimits,
 };
@@ -12,6 +11,7 @@ use crate::linalg::{back_subst_t, dot, forward_step, forward_subst, push_row, so
 use crate::response::{GridKernel, Response, grid_values};
 use crate::screen::NodeScreen;
 use crate::{Dmp, Error, Primitive};
+use tomp_simd::cpu_dispatch;
 
 impl Dmp {
     /// Changes the weights of every joint whose decoded path (on the RK4 grid) leaves

@@ -3,8 +3,9 @@
 //! A codec for multi-joint rest-to-rest trajectories with continuous acceleration: a motion of
 //! duration \(T\) becomes \(M\) weights per joint (plus \(T\), start and goal), and decodes back
 //! into positions, velocities, accelerations and jerks at any output rate. It implements section
-//! 3.2 of the paper (DMP³, derived from FlexDMPs; eqs. 5-9) and stands alone: it depends on
-//! nothing else in the tomp workspace.
+//! 3.2 of the paper (DMP³, derived from FlexDMPs; eqs. 5-9) and stands alone: of the tomp
+//! workspace it uses only the two dependency-free leaves `tomp-simd` (its CPU dispatch) and
+//! `tomp-traj` (the [`SampledTrajectory`] trait its [`Trajectory`] implements).
 //!
 //! ## The model
 //! Per joint, with \(e = y_1 - g\) (\(g\) the goal), a third-order linear system driven by a
@@ -351,7 +352,6 @@
 #![allow(clippy::needless_range_loop)]
 
 mod decode;
-mod dispatch;
 mod encode;
 mod error;
 mod grid;
@@ -376,5 +376,6 @@ pub use error::Error;
 pub use limits::{CorrectionMetric, LimitCorrection, LimitScratch, NodeBound, PathLimits};
 pub use model::Dmp;
 pub use settings::{Centres, FitMethod, FitSettings, Phase, RowScale, Settings, TimeScale};
+pub use tomp_traj::SampledTrajectory;
 pub use types::{Demo, Primitive, Trajectory, Weights};
 pub use warp::{TimeWarp, WarpSegment};

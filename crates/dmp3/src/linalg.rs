@@ -1,6 +1,6 @@
 //! Small dense linear algebra shared by the fits and the corrections.
 
-use crate::dispatch::cpu_dispatch;
+use tomp_simd::cpu_dispatch;
 
 /// Dot product with four accumulators (lets the compiler vectorise the strict-order sum): the
 /// four accumulators in one AVX2 register when the CPU has it (the same sums, bit for bit).

@@ -4,9 +4,9 @@
 //! the grid kernel that moves the scan grid with the correction.
 
 use crate::Error;
-use crate::dispatch::cpu_dispatch;
 use crate::hermite::{hermite, locate};
 use crate::linalg::{back_subst_t, forward_subst};
+use tomp_simd::cpu_dispatch;
 
 /// Decoded responses on the RK4 grid for one pole magnitude: the response to each basis function
 /// with unit weight (from rest at the goal) and the free response from unit offset, all affine

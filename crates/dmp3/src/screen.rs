@@ -1,7 +1,7 @@
 //! The scan's first look at the grid: blocks of nodes with none outside the bounds are passed
 //! over, four values per AVX2 comparison.
 
-use crate::dispatch::cpu_dispatch;
+use tomp_simd::cpu_dispatch;
 
 /// Nodes per block of [`NodeScreen::clean`].
 const SCREEN_NODES: usize = 8;

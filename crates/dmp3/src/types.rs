@@ -1,6 +1,8 @@
 //! Data types: weights, primitives, demonstrations and decoded trajectories.
 
 use serde::{Deserialize, Serialize};
+use std::borrow::Cow;
+use tomp_traj::{SampledTrajectory, hermite_state_into};
 
 use crate::Error;
 
@@ -204,6 +206,43 @@ impl Trajectory {
     }
 }
 
+/// The decoded samples, and between them the quintic Hermite interpolation of their positions,
+/// velocities and accelerations (as a plan's samples; decode at a smaller `dt` for finer ones).
+impl SampledTrajectory for Trajectory {
+    fn dof(&self) -> usize {
+        self.n_joints
+    }
+
+    fn duration(&self) -> f64 {
+        Trajectory::duration(self)
+    }
+
+    fn len(&self) -> usize {
+        Trajectory::len(self)
+    }
+
+    fn times(&self) -> Cow<'_, [f64]> {
+        Cow::Borrowed(&self.times)
+    }
+
+    fn positions(&self) -> Cow<'_, [f64]> {
+        Cow::Borrowed(&self.q)
+    }
+
+    fn velocities(&self) -> Cow<'_, [f64]> {
+        Cow::Borrowed(&self.qd)
+    }
+
+    fn accelerations(&self) -> Cow<'_, [f64]> {
+        Cow::Borrowed(&self.qdd)
+    }
+
+    fn state_into(&self, t: f64, q: &mut [f64], qd: &mut [f64], qdd: &mut [f64]) {
+        let samples = (&self.times[..], &self.q[..], &self.qd[..], &self.qdd[..]);
+        hermite_state_into(samples, self.n_joints, t, (q, qd, qdd));
+    }
+}
+
 /// A demonstration to encode: sample times from 0 to \(T\) (any spacing, strictly increasing),
 /// positions, and optionally velocities, accelerations and jerks (estimated by finite differences
 /// when absent). All arrays sample-major like [`Trajectory`].
@@ -345,6 +384,27 @@ mod tests {
         let json = serde_json::to_string(&p).unwrap();
         let r: Primitive = serde_json::from_str(&json).unwrap();
         assert_eq!(p, r);
+    }
+
+    #[test]
+    fn a_decoded_trajectory_is_a_sampled_trajectory() {
+        let times = vec![0.0, 0.1, 0.2];
+        let tr = Trajectory {
+            n_joints: 2,
+            q: vec![0.0, 1.0, 0.5, 1.5, 1.0, 2.0],
+            qd: vec![0.0, 0.0, 7.5, 7.5, 0.0, 0.0],
+            qdd: vec![0.0; 6],
+            jerk: vec![0.0; 6],
+            times: times.clone(),
+        };
+        let s: &dyn SampledTrajectory = &tr;
+        assert_eq!((s.dof(), s.len(), s.duration()), (2, 3, 0.2));
+        assert_eq!(&s.times()[..], &times[..]);
+        assert_eq!(&s.velocities()[..], &tr.qd[..]);
+        assert_eq!(s.state(0.1).q, vec![0.5, 1.5]);
+        assert_eq!(s.state(5.0).q, vec![1.0, 2.0]);
+        let mid = s.state(0.05);
+        assert!(mid.q[0] > 0.0 && mid.q[0] < 0.5 && (mid.q[1] - mid.q[0] - 1.0).abs() < 1e-12);
     }
 
     #[test]

@@ -20,6 +20,7 @@ use lanes::{Frame, X, XV, const_mul};
 
 use crate::Data;
 use crate::model::{JointKind, Model};
+use tomp_simd::cpu_dispatch;
 
 /// Lane buffers of [`rnea4`], kept in [`Data`].
 #[derive(Clone, Debug, Default)]
@@ -120,13 +121,10 @@ fn batch(
     if data.batch.f_n.len() != n {
         data.batch = BatchBuffers::new(n);
     }
-    #[cfg(target_arch = "x86_64")]
-    if std::arch::is_x86_feature_detected!("avx2") {
-        // SAFETY: the CPU has the feature the function is compiled for (checked above).
-        unsafe { batch_avx2(model, &mut data.batch, [q, qd, qdd], tau, rigid, pass) };
-        return;
-    }
-    batch_body(model, &mut data.batch, [q, qd, qdd], tau, rigid, pass);
+    cpu_dispatch!(
+        ["avx2"] => batch_avx2(model, &mut data.batch, [q, qd, qdd], tau, rigid, pass),
+        batch_body(model, &mut data.batch, [q, qd, qdd], tau, rigid, pass)
+    )
 }
 
 #[cfg(target_arch = "x86_64")]

@@ -241,6 +241,7 @@ pub use model::ModelDynamics;
 
 pub use settings::{DEFAULT_JERK_LIMIT, Preset, QpSolver, Settings};
 pub use solver::{Check, Solution, Status, Workspace};
+pub use tomp_traj::SampledTrajectory;
 pub use trajectory::{Samples, Trajectory};
 
 /// Solves one query with a fresh workspace (allocating convenience over [`Workspace::solve`]).

@@ -6,6 +6,8 @@
 
 use crate::RobotDynamics;
 use serde::{Deserialize, Serialize};
+use std::borrow::Cow;
+use tomp_traj::SampledTrajectory;
 
 /// A rest-to-rest trajectory on `N` uniform intervals with constant jerk on each interval.
 ///
@@ -175,6 +177,43 @@ impl Trajectory {
     }
 }
 
+/// The knots (at `k T / N`) and the exact cubic between them ([`Trajectory::at_time`]).
+impl SampledTrajectory for Trajectory {
+    fn dof(&self) -> usize {
+        self.nv
+    }
+
+    fn duration(&self) -> f64 {
+        self.duration
+    }
+
+    fn len(&self) -> usize {
+        self.q.len().checked_div(self.nv).unwrap_or(0)
+    }
+
+    fn times(&self) -> Cow<'_, [f64]> {
+        let k = SampledTrajectory::len(self);
+        Cow::Owned((0..k).map(|i| self.knot_time(i)).collect())
+    }
+
+    fn positions(&self) -> Cow<'_, [f64]> {
+        Cow::Borrowed(&self.q)
+    }
+
+    fn velocities(&self) -> Cow<'_, [f64]> {
+        Cow::Borrowed(&self.qd)
+    }
+
+    fn accelerations(&self) -> Cow<'_, [f64]> {
+        Cow::Borrowed(&self.qdd)
+    }
+
+    fn state_into(&self, t: f64, q: &mut [f64], qd: &mut [f64], qdd: &mut [f64]) {
+        let mut jerk = vec![0.0; self.nv];
+        self.at_time(t, q, qd, qdd, &mut jerk);
+    }
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;
@@ -221,5 +260,18 @@ mod tests {
         }
         tr.at_time(dur, &mut a, &mut b, &mut c, &mut d);
         assert_eq!(&a[..], &q[..]);
+        // The trait: the knots, and the same exact cubic between them.
+        let s: &dyn SampledTrajectory = &tr;
+        assert_eq!((s.dof(), s.len(), s.duration()), (n, big_n + 1, dur));
+        let times = s.times();
+        assert_eq!(times.len(), big_n + 1);
+        assert_eq!((times[0], times[2]), (0.0, tr.knot_time(2)));
+        assert_eq!(&s.positions()[..], &tr.q[..]);
+        assert_eq!(&s.accelerations()[..], &tr.qdd[..]);
+        for t in [0.0, 0.0371, 0.25, dur] {
+            tr.at_time(t, &mut a, &mut b, &mut c, &mut d);
+            let st = s.state(t);
+            assert_eq!((st.q, st.qd, st.qdd), (a.clone(), b.clone(), c.clone()));
+        }
     }
 }

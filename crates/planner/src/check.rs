@@ -11,12 +11,7 @@ pub(crate) type Check = (f64, usize, f64);
 /// Whether some `q` (rows of `lo.len()` joints) is more than 1e-9 beyond its joint's bounds, by
 /// the test of [`Planner::position_violation`] (`max(lo - q, q - hi) > 1e-9`).
 fn any_outside(q: &[f64], lo: &[f64], hi: &[f64]) -> bool {
-    #[cfg(target_arch = "x86_64")]
-    if std::arch::is_x86_feature_detected!("avx2") {
-        // SAFETY: the CPU has the feature the function is compiled for (checked above).
-        return unsafe { any_outside_avx2(q, lo, hi) };
-    }
-    any_outside_body(q, lo, hi)
+    tomp_simd::cpu_dispatch!(["avx2"] => any_outside_avx2(q, lo, hi), any_outside_body(q, lo, hi))
 }
 
 #[cfg(target_arch = "x86_64")]

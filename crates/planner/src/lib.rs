@@ -185,4 +185,5 @@ pub use ros_yaml::yaml_float;
 pub use scratch::PlanScratch;
 pub use settings::{Fallback, NoveltyMode, PlanSettings, TimeScaling};
 pub use targets::TargetCorrection;
+pub use tomp_traj::SampledTrajectory;
 pub use trajectory::{State, Trajectory};

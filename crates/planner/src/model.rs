@@ -5,6 +5,7 @@ use crate::file::{self, ModelHeader};
 use serde::{Deserialize, Serialize};
 use std::path::Path;
 use tomp_dynamics::{ChainSpec, Model, Payload};
+use tomp_simd::cpu_dispatch;
 
 /// The robot a model is trained for: the URDF text itself (so a model file is self-contained),
 /// the chain and where the payload sits.
@@ -80,23 +81,11 @@ pub struct OutputBasis {
 }
 
 impl OutputBasis {
-    /// Weights from scores: `w = mean + rows^T s` (`s` length k, `w` length p). No allocation.
-    pub fn expand_into(&self, s: &[f64], w: &mut [f64]) {
-        #[cfg(target_arch = "x86_64")]
-        if std::arch::is_x86_feature_detected!("avx2") {
-            // SAFETY: the CPU has the feature the function is compiled for (checked above).
-            unsafe { self.expand_avx2(s, w) };
-            return;
-        }
-        self.expand_body(s, w);
-    }
-
-    /// [`OutputBasis::expand_into`] compiled for AVX2 (the same operations, four outputs per
-    /// instruction: no fused multiply-add, so the same numbers).
-    #[cfg(target_arch = "x86_64")]
-    #[target_feature(enable = "avx2")]
-    unsafe fn expand_avx2(&self, s: &[f64], w: &mut [f64]) {
-        self.expand_body(s, w);
+    cpu_dispatch! {
+        /// Weights from scores: `w = mean + rows^T s` (`s` length k, `w` length p). No
+        /// allocation. Compiled for AVX2 too (the same operations, four outputs per instruction:
+        /// no fused multiply-add, so the same numbers).
+        pub fn expand_into / expand_avx2 ["avx2"] (&self, s: &[f64], w: &mut [f64]) => expand_body
     }
 
     #[inline(always)]

@@ -1,6 +1,10 @@
 //! The planned trajectory at the control rate and its exact resampling.
 
 use serde::{Deserialize, Serialize};
+use std::borrow::Cow;
+pub use tomp_traj::State;
+pub(crate) use tomp_traj::hermite5;
+use tomp_traj::{SampledTrajectory, hermite_state_into};
 
 /// The planned trajectory, sampled at the control rate: sample k at `times[k]` (k dt, and the
 /// last exactly at the duration); per-sample arrays are sample-major (`k * dof + j`).
@@ -22,17 +26,6 @@ pub struct Trajectory {
     pub jerk: Vec<f64>,
     /// Joint torques by full RNEA for the requested payload, exact-sign friction, K x dof (N·m).
     pub tau: Vec<f64>,
-}
-
-/// One state of a trajectory.
-#[derive(Clone, Debug, PartialEq)]
-pub struct State {
-    /// Positions (rad).
-    pub q: Vec<f64>,
-    /// Velocities (rad/s).
-    pub qd: Vec<f64>,
-    /// Accelerations (rad/s²).
-    pub qdd: Vec<f64>,
 }
 
 impl Trajectory {
@@ -69,203 +62,73 @@ impl Trajectory {
     /// the decoder is O(dt^6) in position). Times outside [0, duration] are clamped (the motion
     /// is at rest there). Slices have length dof. No allocation.
     pub fn at_time_into(&self, t: f64, q: &mut [f64], qd: &mut [f64], qdd: &mut [f64]) {
-        let n = self.dof;
-        let k = self.times.len();
-        if k == 0 {
-            return;
-        }
-        let t = if t.is_nan() {
-            0.0
-        } else {
-            t.clamp(0.0, self.duration())
-        };
-        // Interval [i, i + 1] containing t.
-        let i = match self.times.binary_search_by(|x| x.total_cmp(&t)) {
-            Ok(i) => i.min(k.saturating_sub(2)),
-            Err(i) => i.saturating_sub(1).min(k.saturating_sub(2)),
-        };
-        if k == 1 {
-            q.copy_from_slice(&self.q[..n]);
-            qd.copy_from_slice(&self.qd[..n]);
-            qdd.copy_from_slice(&self.qdd[..n]);
-            return;
-        }
-        let (a, c) = (i * n, (i + 1) * n);
-        hermite5(
-            (self.times[i], self.times[i + 1]),
-            (&self.q[a..a + n], &self.qd[a..a + n], &self.qdd[a..a + n]),
-            (&self.q[c..c + n], &self.qd[c..c + n], &self.qdd[c..c + n]),
-            t,
-            (q, qd, qdd),
-        );
+        let samples = (&self.times[..], &self.q[..], &self.qd[..], &self.qdd[..]);
+        hermite_state_into(samples, self.dof, t, (q, qd, qdd));
     }
 }
 
-/// The quintic Hermite interpolant on `[t0, t1]` matching position, velocity and acceleration
-/// at both ends (`a` at `t0`, `b` at `t1`, slices of length dof), evaluated at `t` into `out`.
-pub(crate) fn hermite5(
-    (t0, t1): (f64, f64),
-    a: (&[f64], &[f64], &[f64]),
-    b: (&[f64], &[f64], &[f64]),
-    t: f64,
-    out: (&mut [f64], &mut [f64], &mut [f64]),
-) {
-    let (q, qd, qdd) = out;
-    let w = Weights5::at((t0, t1), t);
-    let h = w.h;
-    let mut first = 0;
-    #[cfg(target_arch = "x86_64")]
-    if std::arch::is_x86_feature_detected!("avx2") {
-        // SAFETY: the CPU has the feature the function is compiled for (checked above).
-        first = unsafe { hermite5_avx2(&w, a, b, (&mut *q, &mut *qd, &mut *qdd)) };
+/// The samples at the control rate and their quintic Hermite interpolation
+/// ([`Trajectory::at_time_into`]).
+impl SampledTrajectory for Trajectory {
+    fn dof(&self) -> usize {
+        self.dof
     }
-    for j in first..q.len() {
-        let v = [
-            a.0[j],
-            h * a.1[j],
-            h * h * a.2[j],
-            b.0[j],
-            h * b.1[j],
-            h * h * b.2[j],
-        ];
-        let dot = |w: &[f64; 6]| w.iter().zip(&v).map(|(x, y)| x * y).sum::<f64>();
-        q[j] = dot(&w.w0);
-        qd[j] = dot(&w.d1) / h;
-        qdd[j] = dot(&w.d2) / (h * h);
-    }
-}
 
-/// The quintic Hermite weights of one time (value, first and second derivative) and the
-/// interval length.
-struct Weights5 {
-    w0: [f64; 6],
-    d1: [f64; 6],
-    d2: [f64; 6],
-    h: f64,
-}
+    fn duration(&self) -> f64 {
+        Trajectory::duration(self)
+    }
 
-impl Weights5 {
-    /// The weights at `t` on `[t0, t1]` (clamped to the interval).
-    fn at((t0, t1): (f64, f64), t: f64) -> Self {
-        let h = t1 - t0;
-        let s = ((t - t0) / h).clamp(0.0, 1.0);
-        let (s2, s3, s4, s5) = (s * s, s * s * s, s * s * s * s, s * s * s * s * s);
-        let w0 = [
-            1.0 - 10.0 * s3 + 15.0 * s4 - 6.0 * s5,
-            s - 6.0 * s3 + 8.0 * s4 - 3.0 * s5,
-            0.5 * s2 - 1.5 * s3 + 1.5 * s4 - 0.5 * s5,
-            10.0 * s3 - 15.0 * s4 + 6.0 * s5,
-            -4.0 * s3 + 7.0 * s4 - 3.0 * s5,
-            0.5 * s3 - s4 + 0.5 * s5,
-        ];
-        let d1 = [
-            -30.0 * s2 + 60.0 * s3 - 30.0 * s4,
-            1.0 - 18.0 * s2 + 32.0 * s3 - 15.0 * s4,
-            s - 4.5 * s2 + 6.0 * s3 - 2.5 * s4,
-            30.0 * s2 - 60.0 * s3 + 30.0 * s4,
-            -12.0 * s2 + 28.0 * s3 - 15.0 * s4,
-            1.5 * s2 - 4.0 * s3 + 2.5 * s4,
-        ];
-        let d2 = [
-            -60.0 * s + 180.0 * s2 - 120.0 * s3,
-            -36.0 * s + 96.0 * s2 - 60.0 * s3,
-            1.0 - 9.0 * s + 18.0 * s2 - 10.0 * s3,
-            60.0 * s - 180.0 * s2 + 120.0 * s3,
-            -24.0 * s + 84.0 * s2 - 60.0 * s3,
-            3.0 * s - 12.0 * s2 + 10.0 * s3,
-        ];
-        Weights5 { w0, d1, d2, h }
+    fn len(&self) -> usize {
+        Trajectory::len(self)
     }
-}
 
-/// [`hermite5`]'s joint loop four joints at a time (the same operations per joint: the sums
-/// start from their first product, as `-0 + x = x`); returns how many joints it did.
-#[cfg(target_arch = "x86_64")]
-#[target_feature(enable = "avx2")]
-unsafe fn hermite5_avx2(
-    w: &Weights5,
-    a: (&[f64], &[f64], &[f64]),
-    b: (&[f64], &[f64], &[f64]),
-    (q, qd, qdd): (&mut [f64], &mut [f64], &mut [f64]),
-) -> usize {
-    use std::arch::x86_64::*;
-    let n = q.len();
-    for s in [a.0, a.1, a.2, b.0, b.1, b.2] {
-        assert!(
-            s.len() >= n,
-            "hermite5: a sample slice is shorter than the output"
-        );
+    fn times(&self) -> Cow<'_, [f64]> {
+        Cow::Borrowed(&self.times)
     }
-    let blocks = n / 4 * 4;
-    let bc = _mm256_set1_pd;
-    let (h, hh) = (bc(w.h), bc(w.h * w.h));
-    let dot = |c: &[f64; 6], v: &[__m256d; 6]| {
-        let mut acc = _mm256_mul_pd(bc(c[0]), v[0]);
-        for i in 1..6 {
-            acc = _mm256_add_pd(acc, _mm256_mul_pd(bc(c[i]), v[i]));
-        }
-        acc
-    };
-    for j in (0..blocks).step_by(4) {
-        // SAFETY: `j + 4 <= n` and every slice holds at least `n` values (asserted above).
-        unsafe {
-            let ld = |s: &[f64]| _mm256_loadu_pd(s.as_ptr().add(j));
-            let v = [
-                ld(a.0),
-                _mm256_mul_pd(h, ld(a.1)),
-                _mm256_mul_pd(hh, ld(a.2)),
-                ld(b.0),
-                _mm256_mul_pd(h, ld(b.1)),
-                _mm256_mul_pd(hh, ld(b.2)),
-            ];
-            _mm256_storeu_pd(q.as_mut_ptr().add(j), dot(&w.w0, &v));
-            _mm256_storeu_pd(qd.as_mut_ptr().add(j), _mm256_div_pd(dot(&w.d1, &v), h));
-            _mm256_storeu_pd(qdd.as_mut_ptr().add(j), _mm256_div_pd(dot(&w.d2, &v), hh));
-        }
+
+    fn positions(&self) -> Cow<'_, [f64]> {
+        Cow::Borrowed(&self.q)
     }
-    blocks
+
+    fn velocities(&self) -> Cow<'_, [f64]> {
+        Cow::Borrowed(&self.qd)
+    }
+
+    fn accelerations(&self) -> Cow<'_, [f64]> {
+        Cow::Borrowed(&self.qdd)
+    }
+
+    fn state_into(&self, t: f64, q: &mut [f64], qd: &mut [f64], qdd: &mut [f64]) {
+        self.at_time_into(t, q, qd, qdd);
+    }
 }
 
 #[cfg(test)]
 mod tests {
     use super::*;
 
-    /// The interpolant of every joint is the same number whichever path computed it (four
-    /// joints per AVX2 register or one at a time): checked against the per-joint sums of the
-    /// same weights for 1 to 9 joints at several times of an interval.
+    /// The trait reads the same samples and the same interpolation as the inherent methods.
     #[test]
-    fn hermite5_is_the_same_per_joint_formula_for_every_joint() {
-        let val = |i: usize, k: usize| ((i * 7919 + k * 104_729) % 1013) as f64 * 3.1e-3 - 1.5;
-        for n in 1..10 {
-            let col = |k: usize| (0..n).map(|i| val(i, k)).collect::<Vec<f64>>();
-            let (a0, a1, a2, b0, b1, b2) = (col(0), col(1), col(2), col(3), col(4), col(5));
-            let (t0, t1) = (0.3, 0.304);
-            for t in [0.3, 0.301, 0.3023, 0.304] {
-                let (mut q, mut qd, mut qdd) = (vec![0.0; n], vec![0.0; n], vec![0.0; n]);
-                hermite5(
-                    (t0, t1),
-                    (&a0, &a1, &a2),
-                    (&b0, &b1, &b2),
-                    t,
-                    (&mut q, &mut qd, &mut qdd),
-                );
-                let w = Weights5::at((t0, t1), t);
-                let h = w.h;
-                for j in 0..n {
-                    let v = [
-                        a0[j],
-                        h * a1[j],
-                        h * h * a2[j],
-                        b0[j],
-                        h * b1[j],
-                        h * h * b2[j],
-                    ];
-                    let dot = |w: &[f64; 6]| w.iter().zip(&v).map(|(x, y)| x * y).sum::<f64>();
-                    assert_eq!(q[j], dot(&w.w0), "{n} joints, joint {j}, t {t}");
-                    assert_eq!(qd[j], dot(&w.d1) / h, "{n} joints, joint {j}, t {t}");
-                    assert_eq!(qdd[j], dot(&w.d2) / (h * h), "{n} joints, joint {j}, t {t}");
-                }
-            }
+    fn the_trait_is_the_inherent_api() {
+        let (dof, dt) = (2, 0.004);
+        let times: Vec<f64> = (0..6).map(|k| k as f64 * dt).collect();
+        let f = |k: usize, j: usize, d: f64| ((k * 31 + j * 7) % 13) as f64 * d;
+        let arr = |d: f64| (0..6 * dof).map(|i| f(i / dof, i % dof, d)).collect::<Vec<_>>();
+        let tr = Trajectory {
+            dof,
+            dt,
+            times,
+            q: arr(1e-3),
+            qd: arr(1e-2),
+            qdd: arr(1e-1),
+            ..Trajectory::default()
+        };
+        let s: &dyn SampledTrajectory = &tr;
+        assert_eq!((s.dof(), s.len(), s.duration()), (dof, 6, tr.duration()));
+        assert_eq!(&s.times()[..], &tr.times[..]);
+        assert_eq!(&s.positions()[..], &tr.q[..]);
+        for t in [-1.0, 0.0, 0.0013, 0.004, 0.0171, 0.02, 1.0] {
+            assert_eq!(s.state(t), tr.at_time(t), "{t}");
         }
     }
 }

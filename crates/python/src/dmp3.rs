@@ -1,8 +1,9 @@
 //! `tomp.dmp3`: the DMP³ codec (encode a sampled trajectory, decode weights), no robot needed.
 
-use crate::arrays::{Cached1, Cached2, any_array, mat, vec1, vector};
+use crate::arrays::{any_array, mat, vec1, vector};
 use crate::convert::{overlay, settings_dict};
 use crate::errors::{dmp_err, guard};
+use crate::trajectory::Trajectory;
 use numpy::{PyArray1, PyArray2};
 use pyo3::exceptions::PyValueError;
 use pyo3::prelude::*;
@@ -84,7 +85,7 @@ impl Dmp {
         dt: f64,
         tau: f64,
         tail: f64,
-    ) -> PyResult<DecodedTrajectory> {
+    ) -> PyResult<Trajectory> {
         let opts = DecodeOptions { dt, tau, tail };
         let n_basis = self.inner.n_basis();
         if primitive.inner.weights.n_basis != n_basis {
@@ -97,7 +98,7 @@ impl Dmp {
             primitive.inner.check().map_err(dmp_err)?;
             self.inner
                 .decode(&primitive.inner, &opts)
-                .map(DecodedTrajectory::new)
+                .map(|t| Trajectory::decoded(t, dt))
                 .map_err(dmp_err)
         })
     }
@@ -142,7 +143,7 @@ impl Dmp {
         self.encode_impl(times, q, qd, qdd, jerk)
     }
 
-    /// decode(primitive, dt=0.004, tau=1.0, tail=0.0) -> DecodedTrajectory: samples every `dt`
+    /// decode(primitive, dt=0.004, tau=1.0, tail=0.0) -> Trajectory: samples every `dt`
     /// seconds of the motion slowed down by `tau` (lasting tau x duration; tau > 1 is slower),
     /// then `tail` seconds of unforced settling.
     #[pyo3(signature = (primitive, dt = 0.004, tau = 1.0, tail = 0.0))]
@@ -152,7 +153,7 @@ impl Dmp {
         dt: f64,
         tau: f64,
         tail: f64,
-    ) -> PyResult<DecodedTrajectory> {
+    ) -> PyResult<Trajectory> {
         self.decode_impl(&primitive, dt, tau, tail)
     }
 
@@ -280,76 +281,6 @@ impl Primitive {
     }
 }
 
-/// A decoded trajectory: `times` (K,) and read-only (K, J) arrays `q`, `qd`, `qdd`, `jerk`.
-#[pyclass(module = "tomp.dmp3", frozen)]
-pub struct DecodedTrajectory {
-    inner: tomp_dmp3::Trajectory,
-    cache: [Cached2; 4],
-    times: Cached1,
-}
-
-impl DecodedTrajectory {
-    fn new(inner: tomp_dmp3::Trajectory) -> DecodedTrajectory {
-        DecodedTrajectory {
-            inner,
-            cache: Default::default(),
-            times: Cached1::default(),
-        }
-    }
-}
-
-#[pymethods]
-impl DecodedTrajectory {
-    /// Sample times (s), (K,).
-    #[getter]
-    fn times<'py>(&self, py: Python<'py>) -> Bound<'py, PyArray1<f64>> {
-        self.times.get(py, &self.inner.times)
-    }
-
-    /// Positions (rad), (K, J).
-    #[getter]
-    fn q<'py>(&self, py: Python<'py>) -> Bound<'py, PyArray2<f64>> {
-        self.cache[0].get(py, &self.inner.q, self.inner.n_joints)
-    }
-
-    /// Velocities (rad/s), (K, J).
-    #[getter]
-    fn qd<'py>(&self, py: Python<'py>) -> Bound<'py, PyArray2<f64>> {
-        self.cache[1].get(py, &self.inner.qd, self.inner.n_joints)
-    }
-
-    /// Accelerations (rad/s²), (K, J).
-    #[getter]
-    fn qdd<'py>(&self, py: Python<'py>) -> Bound<'py, PyArray2<f64>> {
-        self.cache[2].get(py, &self.inner.qdd, self.inner.n_joints)
-    }
-
-    /// Jerks (rad/s³), (K, J).
-    #[getter]
-    fn jerk<'py>(&self, py: Python<'py>) -> Bound<'py, PyArray2<f64>> {
-        self.cache[3].get(py, &self.inner.jerk, self.inner.n_joints)
-    }
-
-    /// Duration (s): the time of the last sample.
-    #[getter]
-    fn duration(&self) -> f64 {
-        self.inner.duration()
-    }
-
-    fn __len__(&self) -> usize {
-        self.inner.len()
-    }
-
-    fn __repr__(&self) -> String {
-        format!(
-            "DecodedTrajectory(samples={}, n_joints={}, duration={})",
-            self.inner.len(),
-            self.inner.n_joints,
-            self.inner.duration()
-        )
-    }
-}
-
 /// encode(times, q, qd=None, qdd=None, jerk=None, settings=None) -> Primitive: Dmp(settings).encode(...).
 #[pyfunction]
 #[pyo3(signature = (times, q, qd = None, qdd = None, jerk = None, settings = None))]
@@ -367,7 +298,7 @@ pub fn encode(
     .encode_impl(times, q, qd, qdd, jerk)
 }
 
-/// decode(primitive, dt=0.004, tau=1.0, tail=0.0, settings=None) -> DecodedTrajectory:
+/// decode(primitive, dt=0.004, tau=1.0, tail=0.0, settings=None) -> Trajectory:
 /// Dmp(settings).decode(...); pass the settings the primitive was encoded with.
 #[pyfunction]
 #[pyo3(signature = (primitive, dt = 0.004, tau = 1.0, tail = 0.0, settings = None))]
@@ -377,7 +308,7 @@ pub fn decode(
     tau: f64,
     tail: f64,
     settings: Option<&Bound<'_, PyAny>>,
-) -> PyResult<DecodedTrajectory> {
+) -> PyResult<Trajectory> {
     Dmp {
         inner: make_dmp(settings)?,
     }

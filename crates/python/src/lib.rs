@@ -14,7 +14,8 @@
 //!   a pool of per-thread workspaces, `plan_batch` plans on every core (rayon) without the GIL;
 //!   its queries are converted by [`queries`], its results are [`plan_output::PlanOutput`]
 //!   (`tomp.PlanOutput`) and [`trajectory::Trajectory`] (`tomp.Trajectory`).
-//! - [`dmp3`] (`tomp.dmp3`): the DMP³ codec, without any robot.
+//! - [`dmp3`] (`tomp.dmp3`): the DMP³ codec, without any robot; it decodes into
+//!   `tomp.Trajectory` too (`tomp.dmp3.DecodedTrajectory` is the same class).
 //! - [`cli::main`] (`tomp._tomp.main`): the `tomp` command line (crate tomp-cli), the entry point
 //!   of the wheel's `tomp` console script.
 //!
@@ -72,7 +73,6 @@ fn _tomp(m: &Bound<'_, PyModule>) -> PyResult<()> {
     m.add_class::<trajectory::Trajectory>()?;
     m.add_class::<dmp3::Dmp>()?;
     m.add_class::<dmp3::Primitive>()?;
-    m.add_class::<dmp3::DecodedTrajectory>()?;
     m.add_function(wrap_pyfunction!(dmp3::encode, m)?)?;
     m.add_function(wrap_pyfunction!(dmp3::decode, m)?)?;
     m.add_function(wrap_pyfunction!(cli::main, m)?)?;

@@ -39,6 +39,30 @@ def test_round_trip():
     assert np.array_equal(tomp.dmp3.decode(again).q, out.q)
 
 
+def test_a_decoded_motion_is_a_trajectory():
+    # One class for every trajectory: the decoded one reads like a plan's (dof, dt, at_time).
+    t = np.arange(0, 126) * 0.004
+    q = quintic(t, np.array([0.0, 1.0, -0.5]), np.array([0.8, 0.2, 0.4]))
+    out = tomp.dmp3.decode(tomp.dmp3.encode(t, q), dt=0.002)
+    assert isinstance(out, tomp.Trajectory) and tomp.dmp3.DecodedTrajectory is tomp.Trajectory
+    assert out.dof == 3 and out.dt == 0.002 and len(out) == out.times.shape[0]
+    assert out.q is out.q and not out.jerk.flags.writeable
+    assert repr(out).startswith(f"Trajectory(samples={len(out)}, dof=3, ")
+    qa, qda, qdda = out.at_time(out.times)
+    np.testing.assert_allclose(qa, out.q, rtol=0, atol=1e-12)
+    np.testing.assert_allclose(qda, out.qd, rtol=0, atol=1e-9)
+    np.testing.assert_allclose(qdda, out.qdd, rtol=0, atol=1e-7)
+    assert out.at_time(0.5 * (out.times[3] + out.times[4]))[0].shape == (3,)
+    # What only a plan has.
+    for name in ["tau", "joint_names"]:
+        with pytest.raises(ValueError, match="only a planned trajectory"):
+            getattr(out, name)
+    with pytest.raises(ValueError, match="only a planned trajectory"):
+        out.resample(500.0)
+    with pytest.raises(ValueError, match="only a planned trajectory"):
+        out.to_follow_joint_trajectory()
+
+
 def test_codec_settings():
     t = np.arange(0, 100) * 0.005
     q = quintic(t, np.zeros(2), np.ones(2))

@@ -7,6 +7,7 @@ use crate::kernel::ArdRbf;
 use crate::linalg::{dot, forward_subst_packed};
 use rayon::prelude::*;
 use serde::{Deserialize, Serialize};
+use tomp_simd::cpu_dispatch;
 
 /// How the variance is assembled from the stored (row-packed lower-triangular) factors, with
 /// `v = L^{-1} k_m`.
@@ -506,36 +507,18 @@ fn combine_rows_avx2_f32(alpha: &[f32], k: &[f64], p: usize, out: &mut [f64]) {
     combine_rows_f32(alpha, k, p, out)
 }
 
-#[inline]
-fn has_avx2_fma() -> bool {
-    #[cfg(target_arch = "x86_64")]
-    {
-        std::is_x86_feature_detected!("avx2") && std::is_x86_feature_detected!("fma")
-    }
-    #[cfg(not(target_arch = "x86_64"))]
-    {
-        false
-    }
-}
-
 fn combine_f64(alpha: &[f64], k: &[f64], p: usize, out: &mut [f64]) {
-    #[cfg(target_arch = "x86_64")]
-    if has_avx2_fma() {
-        // SAFETY: the CPU supports AVX2 and FMA (checked just above).
-        unsafe { combine_rows_avx2_f64(alpha, k, p, out) };
-        return;
-    }
-    combine_rows(alpha, k, p, out)
+    cpu_dispatch!(
+        ["avx2", "fma"] => combine_rows_avx2_f64(alpha, k, p, out),
+        combine_rows(alpha, k, p, out)
+    )
 }
 
 fn combine_f32(alpha: &[f32], k: &[f64], p: usize, out: &mut [f64]) {
-    #[cfg(target_arch = "x86_64")]
-    if has_avx2_fma() {
-        // SAFETY: the CPU supports AVX2 and FMA (checked just above).
-        unsafe { combine_rows_avx2_f32(alpha, k, p, out) };
-        return;
-    }
-    combine_rows_f32(alpha, k, p, out)
+    cpu_dispatch!(
+        ["avx2", "fma"] => combine_rows_avx2_f32(alpha, k, p, out),
+        combine_rows_f32(alpha, k, p, out)
+    )
 }
 
 /// `k[a] = exp(-sum_k (z[k * m + first + a] - u[k])^2)` for `a < k.len()`, vectorised over the
@@ -563,11 +546,8 @@ fn sq_dist_exp_avx2(basis_t: &[f64], m: usize, first: usize, u: &[f64], k: &mut 
 }
 
 fn sq_dist_exp(basis_t: &[f64], m: usize, first: usize, u: &[f64], k: &mut [f64]) {
-    #[cfg(target_arch = "x86_64")]
-    if has_avx2_fma() {
-        // SAFETY: the CPU supports AVX2 and FMA (checked just above).
-        unsafe { sq_dist_exp_avx2(basis_t, m, first, u, k) };
-        return;
-    }
-    sq_dist_exp_body(basis_t, m, first, u, k)
+    cpu_dispatch!(
+        ["avx2", "fma"] => sq_dist_exp_avx2(basis_t, m, first, u, k),
+        sq_dist_exp_body(basis_t, m, first, u, k)
+    )
 }

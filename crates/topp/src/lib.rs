@@ -113,4 +113,5 @@ pub use error::ToppError;
 pub use path::{Path, SampledPath, StraightLine};
 pub use settings::{DEFAULT_JERK_LIMIT, Discretization, Settings};
 pub use solver::{Check, Solution, Status, Topp};
+pub use tomp_traj::SampledTrajectory;
 pub use trajectory::{Samples, Segment, Trajectory};

@@ -3,7 +3,9 @@
 
 use crate::Path;
 use serde::{Deserialize, Serialize};
+use std::borrow::Cow;
 use std::sync::Arc;
+use tomp_traj::SampledTrajectory;
 
 /// How the path parameter moves on one grid interval `[s_0, s_1]` (local time `τ ∈ [0, T]`).
 #[derive(Clone, Copy, Debug, PartialEq, Serialize, Deserialize)]
@@ -219,14 +221,35 @@ impl Trajectory {
         qdd: &mut [f64],
         jerk: &mut [f64],
     ) {
-        let [s, v, a, j] = self.path_state(t);
+        let state = self.path_state(t);
         let [_, d1, d2, d3] = &mut self.scratch;
-        self.path.eval(s, q, d1, d2, d3);
-        for k in 0..q.len() {
-            qd[k] = d1[k] * v;
-            qdd[k] = d1[k] * a + d2[k] * v * v;
-            jerk[k] = d1[k] * j + 3.0 * d2[k] * v * a + d3[k] * v * v * v;
+        let d = [&mut d1[..], &mut d2[..], &mut d3[..]];
+        joint_state(self.path.as_ref(), state, d, [q, qd, qdd, jerk]);
+    }
+
+    /// [`Trajectory::at_time`] at every grid time, without the scratch of `&mut self`:
+    /// `(q, qd, qdd)`, sample-major.
+    fn grid_states(&self) -> [Vec<f64>; 3] {
+        let n = self.dof();
+        let mut out = [Vec::new(), Vec::new(), Vec::new()];
+        let mut s = [vec![0.0; n], vec![0.0; n], vec![0.0; n], vec![0.0; n]];
+        for &t in &self.times {
+            self.state_with(t, &mut s);
+            for (o, v) in out.iter_mut().zip(&s) {
+                o.extend_from_slice(v);
+            }
         }
+        out
+    }
+
+    /// `(q, qd, qdd, jerk)` at time `t` into `s` (four slices of length dof), with scratch of
+    /// its own.
+    fn state_with(&self, t: f64, s: &mut [Vec<f64>; 4]) {
+        let n = self.dof();
+        let (mut d1, mut d2, mut d3) = (vec![0.0; n], vec![0.0; n], vec![0.0; n]);
+        let d = [&mut d1[..], &mut d2[..], &mut d3[..]];
+        let out = s.each_mut().map(|v| &mut v[..]);
+        joint_state(self.path.as_ref(), self.path_state(t), d, out);
     }
 
     /// Samples every `dt` seconds from 0, plus the end: `(times, q, qd, qdd)`, each row `dof` values,
@@ -254,6 +277,68 @@ impl Trajectory {
     }
 }
 
+/// The joint state `[q, q̇, q̈, q⃛]` of the path state `[s, ṡ, s̈, s⃛]`: `q̇ = q' ṡ`,
+/// `q̈ = q' s̈ + q'' ṡ²`, `q⃛ = q' s⃛ + 3 q'' ṡ s̈ + q⁽³⁾ ṡ³`, with `d` the scratch for the path
+/// derivatives (slices of length dof, like the outputs).
+fn joint_state(
+    path: &dyn Path,
+    [s, v, a, j]: [f64; 4],
+    [d1, d2, d3]: [&mut [f64]; 3],
+    [q, qd, qdd, jerk]: [&mut [f64]; 4],
+) {
+    path.eval(s, q, d1, d2, d3);
+    for k in 0..q.len() {
+        qd[k] = d1[k] * v;
+        qdd[k] = d1[k] * a + d2[k] * v * v;
+        jerk[k] = d1[k] * j + 3.0 * d2[k] * v * a + d3[k] * v * v * v;
+    }
+}
+
+/// The grid points (the times the motion passes `s_i`) and, between and at them, the state of
+/// the path and profile ([`Trajectory::at_time`]); the states at the grid points are computed
+/// on each call.
+impl SampledTrajectory for Trajectory {
+    fn dof(&self) -> usize {
+        Trajectory::dof(self)
+    }
+
+    fn duration(&self) -> f64 {
+        Trajectory::duration(self)
+    }
+
+    fn len(&self) -> usize {
+        self.times.len()
+    }
+
+    fn times(&self) -> Cow<'_, [f64]> {
+        Cow::Borrowed(&self.times)
+    }
+
+    fn positions(&self) -> Cow<'_, [f64]> {
+        let [q, _, _] = self.grid_states();
+        Cow::Owned(q)
+    }
+
+    fn velocities(&self) -> Cow<'_, [f64]> {
+        let [_, qd, _] = self.grid_states();
+        Cow::Owned(qd)
+    }
+
+    fn accelerations(&self) -> Cow<'_, [f64]> {
+        let [_, _, qdd] = self.grid_states();
+        Cow::Owned(qdd)
+    }
+
+    fn state_into(&self, t: f64, q: &mut [f64], qd: &mut [f64], qdd: &mut [f64]) {
+        let n = self.dof();
+        let mut s = [vec![0.0; n], vec![0.0; n], vec![0.0; n], vec![0.0; n]];
+        self.state_with(t, &mut s);
+        q.copy_from_slice(&s[0]);
+        qd.copy_from_slice(&s[1]);
+        qdd.copy_from_slice(&s[2]);
+    }
+}
+
 /// A trajectory sampled in time, sample-major (`q[k * dof + j]`).
 #[derive(Clone, Debug, Default, PartialEq, Serialize, Deserialize)]
 pub struct Samples {
@@ -273,6 +358,36 @@ pub struct Samples {
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    /// The trait's states are [`Trajectory::at_time`]'s, at the grid times and between them.
+    #[test]
+    fn the_trait_is_at_time_without_scratch() {
+        let path: Arc<dyn Path> =
+            Arc::new(crate::StraightLine::new(&[0.0, 1.0], &[0.5, -1.0]).unwrap());
+        // s̈ = 8 from rest to s = 0.5, then -8 to rest at s = 1.
+        let (u, grid) = (8.0, vec![0.0, 0.5, 1.0]);
+        let v1 = (2.0 * u * 0.5_f64).sqrt();
+        let segments = vec![
+            Segment::ConstAccel { v0: 0.0, u },
+            Segment::ConstAccel { v0: v1, u: -u },
+        ];
+        let mut tr = Trajectory::new(path, grid, segments, &[0.0, v1, 0.0]).unwrap();
+        let n = 2;
+        let (mut q, mut qd, mut qdd, mut jk) =
+            (vec![0.0; n], vec![0.0; n], vec![0.0; n], vec![0.0; n]);
+        let k = SampledTrajectory::len(&tr);
+        assert_eq!((k, SampledTrajectory::dof(&tr)), (3, 2));
+        let (times, pos) = (tr.times.clone(), SampledTrajectory::positions(&tr).into_owned());
+        for (i, &t) in times.iter().enumerate() {
+            tr.at_time(t, &mut q, &mut qd, &mut qdd, &mut jk);
+            assert_eq!(&pos[i * n..(i + 1) * n], &q[..]);
+        }
+        for t in [0.0, 0.1, 0.3, tr.duration()] {
+            tr.at_time(t, &mut q, &mut qd, &mut qdd, &mut jk);
+            let s = SampledTrajectory::state(&tr, t);
+            assert_eq!((s.q, s.qd, s.qdd), (q.clone(), qd.clone(), qdd.clone()), "{t}");
+        }
+    }
 
     #[test]
     fn linear_accel_segment_conserves_sd_squared() {

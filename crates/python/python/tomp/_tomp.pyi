@@ -431,14 +431,17 @@ def optimal(
     Runs without the GIL. ValueError for bad input."""
 
 class Trajectory:
-    """A planned trajectory at the control rate: read-only, cached (K, dof) float64 arrays."""
+    """A trajectory sampled in time, read-only, cached (K, dof) float64 arrays: a plan at the
+    control rate (PlanOutput.trajectory, resample) or a decoded primitive (tomp.dmp3.decode;
+    tomp.dmp3.DecodedTrajectory is this class). `tau`, `joint_names`, `resample` and
+    `to_follow_joint_trajectory` are a plan's only: ValueError for a decoded primitive."""
 
     @property
     def dof(self) -> int:
         """Number of joints."""
     @property
     def dt(self) -> float:
-        """Control period (s)."""
+        """Sample period (s): the control period, or the period a primitive was decoded at."""
     @property
     def joint_names(self) -> list[str]:
         """Joint names of the robot's URDF chain, base to tip (dof,)."""
@@ -659,7 +662,7 @@ class Dmp:
         """Fits the weights of a sampled rest-to-rest motion: times (K,), q (K, J)."""
     def decode(
         self, primitive: Primitive, dt: float = 0.004, tau: float = 1.0, tail: float = 0.0
-    ) -> DecodedTrajectory:
+    ) -> Trajectory:
         """Samples every dt of the motion slowed down by tau, then `tail` s of settling."""
 
 class Primitive:
@@ -695,29 +698,6 @@ class Primitive:
     def output_vector(self) -> F64:
         """(w, T): the flat weights followed by the duration, (J M + 1,)."""
 
-class DecodedTrajectory:
-    """A decoded trajectory: times (K,) and read-only (K, J) arrays."""
-
-    @property
-    def times(self) -> F64:
-        """Sample times (s)."""
-    @property
-    def q(self) -> F64:
-        """Positions (rad)."""
-    @property
-    def qd(self) -> F64:
-        """Velocities (rad/s)."""
-    @property
-    def qdd(self) -> F64:
-        """Accelerations (rad/s²)."""
-    @property
-    def jerk(self) -> F64:
-        """Jerks (rad/s³)."""
-    @property
-    def duration(self) -> float:
-        """Time of the last sample (s)."""
-    def __len__(self) -> int: ...
-
 def encode(
     times: ArrayLike,
     q: ArrayLike,
@@ -734,7 +714,7 @@ def decode(
     tau: float = 1.0,
     tail: float = 0.0,
     settings: DmpSettings | None = None,
-) -> DecodedTrajectory:
+) -> Trajectory:
     """Dmp(settings).decode(...); pass the settings the primitive was encoded with."""
 
 def main() -> NoReturn:

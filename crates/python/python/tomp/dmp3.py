@@ -12,6 +12,10 @@ rate and time scaling::
     out = tomp.dmp3.decode(prim, dt=0.002, tau=1.2)   # 20 % slower
 """
 
-from ._tomp import DecodedTrajectory, Dmp, Primitive, decode, encode
+from ._tomp import Dmp, Primitive, Trajectory, decode, encode
+
+# A decoded motion is a tomp.Trajectory, the class of every trajectory of the package; the
+# former name of its class stays for code that names it.
+DecodedTrajectory = Trajectory
 
 __all__ = ["DecodedTrajectory", "Dmp", "Primitive", "decode", "encode"]
