@@ -305,7 +305,7 @@ fn accuracy(full: &TrainedModel, pca: &TrainedModel, qs: &[PlanInput]) {
         let mut times: Vec<f64> = (0..k).map(|i| i as f64 * DT).collect();
         *times.last_mut().unwrap() = r.duration;
         let demo = tomp_dmp3::Demo {
-            n_joints: 6,
+            dof: 6,
             times,
             q: r.q.clone(),
             qd: Some(r.qd.clone()),

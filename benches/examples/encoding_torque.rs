@@ -59,7 +59,7 @@ fn main() -> Result<(), Box<dyn std::error::Error>> {
         let k = r.q.len() / d;
         let times: Vec<f64> = (0..k).map(|i| (i as f64 * m.dt).min(r.duration)).collect();
         let demo = Demo {
-            n_joints: d,
+            dof: d,
             times,
             q: r.q.clone(),
             qd: Some(r.qd.clone()),

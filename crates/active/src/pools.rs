@@ -389,7 +389,7 @@ impl PoseSolver {
     }
 
     /// Joints of the robot.
-    pub fn nv(&self) -> usize {
+    pub fn dof(&self) -> usize {
         match self {
             PoseSolver::Opw(..) | PoseSolver::Ur(..) => 6,
             PoseSolver::Numeric { model, .. } => model.nv,
@@ -482,7 +482,8 @@ pub fn build_region_pool<Q: JointVector>(
         poses: Vec::with_capacity(poses.len()),
         rejected: Vec::new(),
         max_position_error: 0.0,
-        joint_span: Q::from_slice(&vec![0.0; solver.nv()]).ok_or_else(|| too_many(solver.nv()))?,
+        joint_span: Q::from_slice(&vec![0.0; solver.dof()])
+            .ok_or_else(|| too_many(solver.dof()))?,
     };
     for (gp, out) in poses.iter().zip(outcomes) {
         let rec = record(gp.grid, gp.orientation, &gp.pose);
@@ -505,7 +506,7 @@ pub fn build_region_pool<Q: JointVector>(
             }
         }
     }
-    let nv = solver.nv();
+    let nv = solver.dof();
     let span: Vec<f64> = (0..nv)
         .map(|j| {
             let (lo, hi) = pool

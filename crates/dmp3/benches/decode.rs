@@ -30,7 +30,7 @@ fn primitive(dmp: &Dmp) -> Primitive {
 
 /// Baseline: RK4 at the output rate with `sub` sub-steps, basis by `exp` at every stage.
 fn naive_decode(prim: &Primitive, dt: f64, sub: usize, out: &mut Trajectory) {
-    let nj = prim.n_joints();
+    let nj = prim.dof();
     let m = prim.weights.n_basis;
     let tf = prim.duration;
     let p: f64 = 11.0;

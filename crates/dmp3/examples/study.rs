@@ -62,7 +62,7 @@ fn read_real(path: &str, limit: usize) -> Vec<Trajectory> {
             .collect();
         if out.len() < limit {
             out.push(Trajectory {
-                n_joints: 6,
+                dof: 6,
                 times,
                 q,
                 qd,
@@ -109,7 +109,7 @@ fn roundtrip(dmp: &Dmp, traj: &Trajectory) -> (Primitive, f64, f64, f64, f64, f6
         .decode(&prim, &DecodeOptions::default())
         .expect("decode");
     assert_eq!(dec.times.len(), traj.times.len());
-    let nj = traj.n_joints;
+    let nj = traj.dof;
     let peak = traj.qdd.iter().fold(0.0f64, |m, x| m.max(x.abs()));
     let (mut worst, mut at) = (0.0, 0.0);
     for (i, t) in traj.times.iter().enumerate() {

@@ -161,8 +161,8 @@ impl GridKey {
     fn same_shape(&self, dmp: &Dmp, prim: &Primitive) -> bool {
         self.dmp == dmp.id
             && self.duration == prim.duration.to_bits()
-            && self.y_init.len() == prim.n_joints()
-            && self.goal.len() == prim.n_joints()
+            && self.y_init.len() == prim.dof()
+            && self.goal.len() == prim.dof()
             && self.weights.len() == prim.weights.data.len()
     }
 
@@ -211,7 +211,7 @@ impl DecodeScratch {
         j: usize,
         out: &mut Vec<f64>,
     ) -> bool {
-        let nj = prim.n_joints();
+        let nj = prim.dof();
         let n = dmp.settings.rk4_steps;
         let valid = self.cache
             && self.grid_len == n
@@ -236,21 +236,21 @@ impl DecodeScratch {
         true
     }
 
-    /// Scratch with capacity for `n_joints` joints (the only allocation).
-    pub fn new(n_joints: usize) -> Self {
+    /// Scratch with capacity for `dof` joints (the only allocation).
+    pub fn new(dof: usize) -> Self {
         let gains = Gains::new(1.0);
         Self {
             gains,
             tr: Transition::new(&gains, 1.0),
-            kappa: Vec::with_capacity(n_joints),
+            kappa: Vec::with_capacity(dof),
             theta: 1.0,
             dt: 1.0,
             cycle: 0,
             node: 0,
-            left: Vec::with_capacity(4 * n_joints),
-            right: Vec::with_capacity(4 * n_joints),
-            f_left: Vec::with_capacity(n_joints),
-            f_right: Vec::with_capacity(n_joints),
+            left: Vec::with_capacity(4 * dof),
+            right: Vec::with_capacity(4 * dof),
+            f_left: Vec::with_capacity(dof),
+            f_right: Vec::with_capacity(dof),
             last_s: 0.0,
             grid: Vec::new(),
             grid_len: 0,
@@ -265,10 +265,10 @@ impl DecodeScratch {
     }
 
     /// A scratch that integrates every decode afresh (no grid kept).
-    fn uncached(n_joints: usize) -> Self {
+    fn uncached(dof: usize) -> Self {
         Self {
             cache: false,
-            ..Self::new(n_joints)
+            ..Self::new(dof)
         }
     }
 
@@ -282,7 +282,7 @@ impl DecodeScratch {
     fn init(&mut self, dmp: &Dmp, prim: &Primitive, dt: f64, tau: f64) -> Result<(), Error> {
         dmp.check_primitive(prim)?;
         DecodeOptions { dt, tau, tail: 0.0 }.validate()?;
-        let nj = prim.n_joints();
+        let nj = prim.dof();
         self.kappa.clear();
         self.kappa
             .extend((0..nj).map(|j| dmp.kappa(prim.y_init[j], prim.goal[j], prim.duration)));
@@ -582,7 +582,7 @@ impl<'a> Decoder<'a> {
     /// Starts a decode of `prim` at rest at `y_init` with time scaling `tau` and control period
     /// `dt` (used by [`Decoder::step`]).
     pub fn new(dmp: &'a Dmp, prim: &'a Primitive, dt: f64, tau: f64) -> Result<Self, Error> {
-        let mut state = DecodeScratch::uncached(prim.n_joints());
+        let mut state = DecodeScratch::uncached(prim.dof());
         state.init(dmp, prim, dt, tau)?;
         Ok(Self { dmp, prim, state })
     }
@@ -593,8 +593,8 @@ impl<'a> Decoder<'a> {
     }
 
     /// Number of joints.
-    pub fn n_joints(&self) -> usize {
-        self.prim.n_joints()
+    pub fn dof(&self) -> usize {
+        self.prim.dof()
     }
 
     /// Duration of the forced motion \(\tau T\) (s).
@@ -638,7 +638,7 @@ impl Dmp {
         opts: &DecodeOptions,
         out: &mut Trajectory,
     ) -> Result<(), Error> {
-        let mut scratch = DecodeScratch::uncached(prim.n_joints());
+        let mut scratch = DecodeScratch::uncached(prim.dof());
         self.decode_into_with(prim, opts, out, &mut scratch)
     }
 
@@ -682,8 +682,8 @@ impl Dmp {
         out: &mut Trajectory,
         scratch: &mut DecodeScratch,
     ) -> Result<(), Error> {
-        let nj = prim.n_joints();
-        out.n_joints = nj;
+        let nj = prim.dof();
+        out.dof = nj;
         times.sample_times_into(prim.duration, &mut out.times);
         let k = out.times.len();
         // Every entry is written below: no zeroing first (a failed decode leaves the

@@ -67,7 +67,7 @@ impl Dmp {
     pub fn encode_with(&self, demo: &Demo, fit: &FitSettings) -> Result<Primitive, Error> {
         fit.validate()?;
         demo.check()?;
-        let nj = demo.n_joints;
+        let nj = demo.dof;
         let k = demo.times.len();
         let tf = demo.duration();
         let m = self.n_basis();
@@ -234,7 +234,7 @@ impl Dmp {
     }
 
     fn end_state_with(&self, resp: &Response, prim: &Primitive) -> EndState {
-        let nj = prim.n_joints();
+        let nj = prim.dof();
         let tf = prim.duration;
         let mut out = EndState {
             position_error: vec![0.0; nj],
@@ -268,7 +268,7 @@ impl Dmp {
     fn correct_with(&self, resp: &Response, prim: &mut Primitive) -> f64 {
         let tf = prim.duration;
         let mut max_change: f64 = 0.0;
-        for j in 0..prim.n_joints() {
+        for j in 0..prim.dof() {
             let kj = self.kappa(prim.y_init[j], prim.goal[j], tf);
             let e = self.end_error_joint(resp, prim, j).map(|v| v / kj);
             let wj = prim.weights.joint_mut(j);
@@ -315,9 +315,9 @@ impl Dmp {
         prim.check()?;
         if prim.weights.n_basis != self.n_basis() {
             return Err(Error::Shape {
-                expected_joints: prim.n_joints(),
+                expected_joints: prim.dof(),
                 expected_basis: self.n_basis(),
-                got_joints: prim.weights.n_joints,
+                got_joints: prim.weights.dof,
                 got_basis: prim.weights.n_basis,
             });
         }
@@ -329,7 +329,7 @@ impl Dmp {
 /// divided by the squared peaks over joints and samples of |e|, |T qd|, |T^2 qdd| (1 for a
 /// motion at rest).
 fn row_weights(fit: &FitSettings, demo: &Demo, qd: &[f64], qdd: &[f64], goal: &[f64]) -> [f64; 3] {
-    let nj = demo.n_joints;
+    let nj = demo.dof;
     let k = demo.times.len();
     let tf = demo.duration();
     let mut w2 = [
@@ -390,7 +390,7 @@ impl<'a> DecoderFit<'a> {
         goal: &[f64],
         kappa: &[f64],
     ) -> Self {
-        let nj = demo.n_joints;
+        let nj = demo.dof;
         let m = resp.m;
         let c = m + 1;
         let k = s.len();

@@ -214,7 +214,7 @@ fn prepare(
     buf: &mut GridBuffers,
     m: usize,
 ) -> (usize, usize) {
-    let nj = prim.n_joints();
+    let nj = prim.dof();
     let jp = nj.div_ceil(LANES) * LANES;
     buf.wt.clear();
     buf.wt.resize(m * jp, 0.0);

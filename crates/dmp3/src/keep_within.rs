@@ -109,7 +109,7 @@ impl Dmp {
         use_kernel: bool,
     ) -> Result<LimitCorrection, Error> {
         self.check_primitive(prim)?;
-        let nj = prim.n_joints();
+        let nj = prim.dof();
         limits.check(nj)?;
         let resp = self.response_for(prim.duration)?;
         // Metric factor G (H = G G^T, lower, row-major m x m): rows r of C become G^-1 r, the

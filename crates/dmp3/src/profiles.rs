@@ -188,7 +188,7 @@ impl SplitMix {
 /// is ramped with the jerk bound `jerk` (rad/s³). The joint order is shuffled.
 pub fn time_optimal_like(
     seed: u64,
-    n_joints: usize,
+    dof: usize,
     duration: f64,
     jerk: f64,
 ) -> Result<Vec<Profile>, Error> {
@@ -196,8 +196,8 @@ pub fn time_optimal_like(
     for _attempt in 0..1000 {
         let acc = rng.uniform(60.0, 160.0);
         let vmax = rng.uniform(5.0, 10.0);
-        let mut joints = Vec::with_capacity(n_joints);
-        for j in 0..n_joints {
+        let mut joints = Vec::with_capacity(dof);
+        for j in 0..dof {
             let (fa, fv) = if j == 0 {
                 (1.0, 1.0)
             } else {
@@ -215,8 +215,8 @@ pub fn time_optimal_like(
                 Err(_) => break,
             }
         }
-        if joints.len() == n_joints {
-            let r = (rng.next_u64() % n_joints.max(1) as u64) as usize;
+        if joints.len() == dof {
+            let r = (rng.next_u64() % dof.max(1) as u64) as usize;
             joints.rotate_left(r);
             return Ok(joints);
         }
@@ -240,7 +240,7 @@ pub fn sample(profiles: &[Profile], dt: f64) -> Trajectory {
     .sample_times(duration);
     let nj = profiles.len();
     let mut t = Trajectory {
-        n_joints: nj,
+        dof: nj,
         q: Vec::with_capacity(times.len() * nj),
         qd: Vec::with_capacity(times.len() * nj),
         qdd: Vec::with_capacity(times.len() * nj),

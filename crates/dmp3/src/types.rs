@@ -31,8 +31,9 @@ pub(crate) fn check_len(what: &'static str, v: &[f64], expected: usize) -> Resul
 /// the forcing (and so each weight) is in rad per (normalised time)³, i.e. \(T^3\) times rad/s³.
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
 pub struct Weights {
-    /// Number of joints \(J\).
-    pub n_joints: usize,
+    /// Number of joints \(J\) (`n_joints` in serialised data).
+    #[serde(rename = "n_joints")]
+    pub dof: usize,
     /// Number of basis functions per joint \(M\).
     pub n_basis: usize,
     /// \(J \cdot M\) weights, joint-major.
@@ -41,23 +42,19 @@ pub struct Weights {
 
 impl Weights {
     /// All-zero weights (the unforced, critically damped motion).
-    pub fn zeros(n_joints: usize, n_basis: usize) -> Self {
+    pub fn zeros(dof: usize, n_basis: usize) -> Self {
         Self {
-            n_joints,
+            dof,
             n_basis,
-            data: vec![0.0; n_joints * n_basis],
+            data: vec![0.0; dof * n_basis],
         }
     }
 
     /// Builds weights from a flat joint-major vector (the inverse of [`Weights::as_flat`]).
-    pub fn from_flat(n_joints: usize, n_basis: usize, data: Vec<f64>) -> Result<Self, Error> {
-        check_len("flat weights", &data, n_joints * n_basis)?;
+    pub fn from_flat(dof: usize, n_basis: usize, data: Vec<f64>) -> Result<Self, Error> {
+        check_len("flat weights", &data, dof * n_basis)?;
         check_finite("flat weights", &data)?;
-        Ok(Self {
-            n_joints,
-            n_basis,
-            data,
-        })
+        Ok(Self { dof, n_basis, data })
     }
 
     /// Flat joint-major view (length \(J M\)), the layout a regression learns.
@@ -70,12 +67,12 @@ impl Weights {
         self.data.clone()
     }
 
-    /// The \(M\) weights of joint `j`. Panics if `j >= n_joints`.
+    /// The \(M\) weights of joint `j`. Panics if `j >= dof`.
     pub fn joint(&self, j: usize) -> &[f64] {
         &self.data[j * self.n_basis..(j + 1) * self.n_basis]
     }
 
-    /// Mutable weights of joint `j`. Panics if `j >= n_joints`.
+    /// Mutable weights of joint `j`. Panics if `j >= dof`.
     pub fn joint_mut(&mut self, j: usize) -> &mut [f64] {
         &mut self.data[j * self.n_basis..(j + 1) * self.n_basis]
     }
@@ -102,7 +99,7 @@ pub struct Primitive {
 
 impl Primitive {
     /// Number of joints.
-    pub fn n_joints(&self) -> usize {
+    pub fn dof(&self) -> usize {
         self.y_init.len()
     }
 
@@ -140,18 +137,18 @@ impl Primitive {
     pub fn check(&self) -> Result<(), Error> {
         let nj = self.y_init.len();
         check_len("goal", &self.goal, nj)?;
-        if self.weights.n_joints != nj {
+        if self.weights.dof != nj {
             return Err(Error::Shape {
                 expected_joints: nj,
                 expected_basis: self.weights.n_basis,
-                got_joints: self.weights.n_joints,
+                got_joints: self.weights.dof,
                 got_basis: self.weights.n_basis,
             });
         }
         check_len(
             "weights",
             &self.weights.data,
-            self.weights.n_joints * self.weights.n_basis,
+            self.weights.dof * self.weights.n_basis,
         )?;
         check_finite("y_init", &self.y_init)?;
         check_finite("goal", &self.goal)?;
@@ -167,11 +164,12 @@ impl Primitive {
 }
 
 /// A decoded (or demonstrated) multi-joint trajectory; every per-sample array is sample-major:
-/// entry `k * n_joints + j` is joint `j` at sample `k`.
+/// entry `k * dof + j` is joint `j` at sample `k`.
 #[derive(Debug, Clone, Default, PartialEq, Serialize, Deserialize)]
 pub struct Trajectory {
-    /// Number of joints \(J\).
-    pub n_joints: usize,
+    /// Number of joints \(J\) (`n_joints` in serialised data).
+    #[serde(rename = "n_joints")]
+    pub dof: usize,
     /// Sample times, length \(K\) (s).
     pub times: Vec<f64>,
     /// Positions, \(K \times J\) (rad).
@@ -197,7 +195,7 @@ impl Trajectory {
 
     /// Position of joint `j` at sample `k` (rad).
     pub fn q_at(&self, k: usize, j: usize) -> f64 {
-        self.q[k * self.n_joints + j]
+        self.q[k * self.dof + j]
     }
 
     /// Duration: time of the last sample (s), 0 if empty.
@@ -210,7 +208,7 @@ impl Trajectory {
 /// velocities and accelerations (as a plan's samples; decode at a smaller `dt` for finer ones).
 impl SampledTrajectory for Trajectory {
     fn dof(&self) -> usize {
-        self.n_joints
+        self.dof
     }
 
     fn duration(&self) -> f64 {
@@ -239,7 +237,7 @@ impl SampledTrajectory for Trajectory {
 
     fn state_into(&self, t: f64, q: &mut [f64], qd: &mut [f64], qdd: &mut [f64]) {
         let samples = (&self.times[..], &self.q[..], &self.qd[..], &self.qdd[..]);
-        hermite_state_into(samples, self.n_joints, t, (q, qd, qdd));
+        hermite_state_into(samples, self.dof, t, (q, qd, qdd));
     }
 }
 
@@ -248,8 +246,9 @@ impl SampledTrajectory for Trajectory {
 /// when absent). All arrays sample-major like [`Trajectory`].
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
 pub struct Demo {
-    /// Number of joints \(J\).
-    pub n_joints: usize,
+    /// Number of joints \(J\) (`n_joints` in serialised data).
+    #[serde(rename = "n_joints")]
+    pub dof: usize,
     /// Sample times, length \(K \ge 3\), `times[0] == 0`, strictly increasing (s).
     pub times: Vec<f64>,
     /// Positions, \(K \times J\) (rad).
@@ -264,10 +263,10 @@ pub struct Demo {
 
 impl Demo {
     /// Demonstration with positions only, sampled at `k * dt` (the last sample at `(K-1) dt`).
-    pub fn from_positions(n_joints: usize, dt: f64, q: Vec<f64>) -> Self {
-        let k = q.len().checked_div(n_joints).unwrap_or(0);
+    pub fn from_positions(dof: usize, dt: f64, q: Vec<f64>) -> Self {
+        let k = q.len().checked_div(dof).unwrap_or(0);
         Self {
-            n_joints,
+            dof,
             times: (0..k).map(|i| i as f64 * dt).collect(),
             q,
             qd: None,
@@ -280,7 +279,7 @@ impl Demo {
     pub fn from_trajectory(t: &Trajectory) -> Self {
         let opt = |v: &Vec<f64>| (!v.is_empty()).then(|| v.clone());
         Self {
-            n_joints: t.n_joints,
+            dof: t.dof,
             times: t.times.clone(),
             q: t.q.clone(),
             qd: opt(&t.qd),
@@ -295,7 +294,7 @@ impl Demo {
         if k < 3 {
             return Err(Error::TooFewSamples { need: 3, got: k });
         }
-        if self.n_joints == 0 {
+        if self.dof == 0 {
             return Err(Error::LengthMismatch {
                 what: "n_joints",
                 expected: 1,
@@ -309,7 +308,7 @@ impl Demo {
         if let Some(i) = (1..k).find(|&i| self.times[i] <= self.times[i - 1]) {
             return Err(Error::BadTimes { index: i });
         }
-        let n = k * self.n_joints;
+        let n = k * self.dof;
         check_len("q", &self.q, n)?;
         check_finite("q", &self.q)?;
         for (what, v) in [("qd", &self.qd), ("qdd", &self.qdd), ("jerk", &self.jerk)] {
@@ -390,7 +389,7 @@ mod tests {
     fn a_decoded_trajectory_is_a_sampled_trajectory() {
         let times = vec![0.0, 0.1, 0.2];
         let tr = Trajectory {
-            n_joints: 2,
+            dof: 2,
             q: vec![0.0, 1.0, 0.5, 1.5, 1.0, 2.0],
             qd: vec![0.0, 0.0, 7.5, 7.5, 0.0, 0.0],
             qdd: vec![0.0; 6],

@@ -173,7 +173,7 @@ fn limit_and_speed_correction_with_a_reused_scratch_allocates_nothing() {
     let dmp = Dmp::new(Settings::default()).unwrap();
     let base = primitive(&dmp, 0.4, 0.0);
     let traj = dmp.decode(&base, &DecodeOptions::default()).unwrap();
-    let nj = traj.n_joints;
+    let nj = traj.dof;
     let peak = |j: usize, v: &[f64]| {
         (0..traj.len())
             .map(|k| v[k * nj + j].abs())

@@ -61,7 +61,7 @@ fn a_reused_grid_decodes_exactly_what_a_fresh_scratch_decodes() {
     longer.duration *= 1.0 + 1e-15;
     let other = Dmp::new(Settings::default()).unwrap();
 
-    let mut reused = DecodeScratch::new(prim.n_joints());
+    let mut reused = DecodeScratch::new(prim.dof());
     // (codec, primitive, options, warp, whether the grid of the decode before can be reused).
     let cases: Vec<(&Dmp, &Primitive, DecodeOptions, &TimeWarp, bool)> = vec![
         (&dmp, &prim, DecodeOptions::default(), &none, false),
@@ -115,7 +115,7 @@ fn a_reused_grid_decodes_exactly_what_a_fresh_scratch_decodes() {
     for (i, (codec, p, opts, warp, reuse)) in cases.iter().enumerate() {
         let a = decode_with(codec, p, opts, warp, &mut reused);
         assert_eq!(reused.reused_grid(), *reuse, "case {i}: grid reuse");
-        let b = decode_with(codec, p, opts, warp, &mut DecodeScratch::new(p.n_joints()));
+        let b = decode_with(codec, p, opts, warp, &mut DecodeScratch::new(p.dof()));
         assert!(!a.q.is_empty());
         assert_eq!(
             bits(&a),

@@ -23,7 +23,7 @@ fn bump(a: f64, t_f: f64) -> Trajectory {
         qdd.push(0.8 / (t_f * t_f) * (60.0 * u - 180.0 * u * u + 120.0 * u.powi(3)));
     }
     Trajectory {
-        n_joints: 2,
+        dof: 2,
         times,
         q,
         qd,
@@ -140,7 +140,7 @@ fn cruise(dist: f64, t_f: f64, ramp: f64) -> Trajectory {
         });
     }
     Trajectory {
-        n_joints: 1,
+        dof: 1,
         times,
         q,
         qd,
@@ -208,7 +208,7 @@ fn speed_over_its_limit_is_capped_with_the_end_state_kept() {
 
 /// Largest |qdd| change between two decodes, joint `j`.
 fn max_acc_change(a: &Trajectory, b: &Trajectory, j: usize) -> f64 {
-    let nj = a.n_joints;
+    let nj = a.dof;
     (0..a.len())
         .map(|k| (a.qdd[k * nj + j] - b.qdd[k * nj + j]).abs())
         .fold(0.0, f64::max)

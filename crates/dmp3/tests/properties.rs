@@ -242,7 +242,7 @@ fn decode_into_with_a_dirty_scratch_is_bit_identical_to_decode_into() {
         for p in [&six, &two, &random, &six] {
             dmp.decode_into_with(p, o, &mut with, &mut scratch).unwrap();
             dmp.decode_into(p, o, &mut plain).unwrap();
-            assert_eq!(with.n_joints, p.n_joints());
+            assert_eq!(with.dof, p.dof());
             assert_eq!(bits(&with.times), bits(&plain.times));
             assert_eq!(bits(&with.q), bits(&plain.q));
             assert_eq!(bits(&with.qd), bits(&plain.qd));
@@ -620,7 +620,7 @@ fn peak_row_scaling_equals_absolute_rows_with_hand_scaled_weights() {
     let traj = motion(0.45, 21);
     let demo = Demo::from_trajectory(&traj);
     let dmp = Dmp::new(Settings::default()).unwrap();
-    let nj = traj.n_joints;
+    let nj = traj.dof;
     let k = traj.times.len();
     let tf = traj.duration();
     let (mut pe, mut pv, mut pa) = (0.0f64, 0.0f64, 0.0f64);

@@ -30,7 +30,7 @@ fn load() -> Vec<Trajectory> {
             };
             let (q, qd, qdd) = (f(k * 6), f(k * 6), f(k * 6));
             Trajectory {
-                n_joints: 6,
+                dof: 6,
                 times: (0..k)
                     .map(|i| if i + 1 == k { t } else { i as f64 * 0.004 })
                     .collect(),

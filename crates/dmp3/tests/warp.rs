@@ -37,7 +37,7 @@ fn decode(
     warp: &TimeWarp,
 ) -> Trajectory {
     let mut out = Trajectory::default();
-    let mut scratch = DecodeScratch::new(prim.n_joints());
+    let mut scratch = DecodeScratch::new(prim.dof());
     let opts = DecodeOptions { dt, tau, tail: 0.0 };
     dmp.decode_warped_into_with(prim, &opts, warp, &mut out, &mut scratch)
         .unwrap();
@@ -92,7 +92,7 @@ fn a_local_warp_keeps_the_path_and_its_derivatives_are_consistent() {
     let h = 1e-4;
     let base = decode(&dmp, &prim, h, 1.0, &TimeWarp::default());
     let w = decode(&dmp, &prim, h, 1.0, &warp);
-    let nj = prim.n_joints();
+    let nj = prim.dof();
     // Longer by exactly the warp's integral; ends at the goal at rest like the unwarped motion.
     assert!((w.duration() - base.duration() * warp.total()).abs() < 1e-12);
     let (kb, kw) = (base.len() - 1, w.len() - 1);

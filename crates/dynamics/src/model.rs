@@ -200,7 +200,10 @@ pub struct Model {
     pub name: String,
     /// Number of position variables (= `nv`: all joints are 1-DoF).
     pub nq: usize,
-    /// Number of actuated joints on the chain.
+    /// Number of actuated joints on the chain. `nv` (the dimension of the velocity space) is the
+    /// standard symbol of the rigid-body algorithms and is kept in them (this crate, and the
+    /// optimal solver's `RobotDynamics`); every other public API of the workspace names the joint
+    /// count `dof`.
     pub nv: usize,
     /// Joint names, base to tip (length `nv`).
     pub joint_names: Vec<String>,

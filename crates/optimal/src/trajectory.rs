@@ -18,17 +18,18 @@ use tomp_traj::SampledTrajectory;
 pub struct Trajectory {
     /// Total duration `T` (s).
     pub duration: f64,
-    /// Number of joints.
-    pub nv: usize,
+    /// Number of joints (`nv` in serialised data).
+    #[serde(rename = "nv")]
+    pub dof: usize,
     /// Number of intervals `N`.
     pub intervals: usize,
-    /// Knot positions, `(N + 1) * nv`, knot-major: `q[k * nv + j]` (rad or m).
+    /// Knot positions, `(N + 1) * dof`, knot-major: `q[k * dof + j]` (rad or m).
     pub q: Vec<f64>,
-    /// Knot velocities, `(N + 1) * nv` (rad/s).
+    /// Knot velocities, `(N + 1) * dof` (rad/s).
     pub qd: Vec<f64>,
-    /// Knot accelerations, `(N + 1) * nv` (rad/s²).
+    /// Knot accelerations, `(N + 1) * dof` (rad/s²).
     pub qdd: Vec<f64>,
-    /// Jerk on each interval, `N * nv`, interval-major (rad/s³).
+    /// Jerk on each interval, `N * dof`, interval-major (rad/s³).
     pub jerk: Vec<f64>,
 }
 
@@ -37,34 +38,34 @@ pub struct Trajectory {
 pub struct Samples {
     /// Sample times, length `n_samples` (s); the last one is exactly the duration.
     pub t: Vec<f64>,
-    /// Positions, `n_samples` rows of `nv` (rad).
+    /// Positions, `n_samples` rows of `dof` (rad).
     pub q: Vec<Vec<f64>>,
-    /// Velocities, `n_samples` rows of `nv` (rad/s).
+    /// Velocities, `n_samples` rows of `dof` (rad/s).
     pub qd: Vec<Vec<f64>>,
-    /// Accelerations, `n_samples` rows of `nv` (rad/s²).
+    /// Accelerations, `n_samples` rows of `dof` (rad/s²).
     pub qdd: Vec<Vec<f64>>,
-    /// Jerks, `n_samples` rows of `nv` (rad/s³).
+    /// Jerks, `n_samples` rows of `dof` (rad/s³).
     pub jerk: Vec<Vec<f64>>,
-    /// Inverse-dynamics torques, `n_samples` rows of `nv` (N·m).
+    /// Inverse-dynamics torques, `n_samples` rows of `dof` (N·m).
     pub tau: Vec<Vec<f64>>,
 }
 
 impl Trajectory {
     /// A zero-length trajectory resting at `q` (used when start equals goal).
     pub fn at_rest(q: &[f64], intervals: usize) -> Self {
-        let nv = q.len();
-        let mut qk = Vec::with_capacity((intervals + 1) * nv);
+        let dof = q.len();
+        let mut qk = Vec::with_capacity((intervals + 1) * dof);
         for _ in 0..=intervals {
             qk.extend_from_slice(q);
         }
         Self {
             duration: 0.0,
-            nv,
+            dof,
             intervals,
             q: qk,
-            qd: vec![0.0; (intervals + 1) * nv],
-            qdd: vec![0.0; (intervals + 1) * nv],
-            jerk: vec![0.0; intervals * nv],
+            qd: vec![0.0; (intervals + 1) * dof],
+            qdd: vec![0.0; (intervals + 1) * dof],
+            jerk: vec![0.0; intervals * dof],
         }
     }
 
@@ -73,32 +74,32 @@ impl Trajectory {
     /// (for example a learned prediction sampled at the knots) into a warm start.
     pub fn from_knots(
         duration: f64,
-        nv: usize,
+        dof: usize,
         q: Vec<f64>,
         qd: Vec<f64>,
         qdd: Vec<f64>,
     ) -> Option<Self> {
-        if nv == 0
-            || !q.len().is_multiple_of(nv)
-            || q.len() / nv < 2
+        if dof == 0
+            || !q.len().is_multiple_of(dof)
+            || q.len() / dof < 2
             || qd.len() != q.len()
             || qdd.len() != q.len()
         {
             return None;
         }
-        let intervals = q.len() / nv - 1;
+        let intervals = q.len() / dof - 1;
         let h = duration / intervals as f64;
-        let mut jerk = vec![0.0; intervals * nv];
+        let mut jerk = vec![0.0; intervals * dof];
         if h > 0.0 {
             for k in 0..intervals {
-                for j in 0..nv {
-                    jerk[k * nv + j] = (qdd[(k + 1) * nv + j] - qdd[k * nv + j]) / h;
+                for j in 0..dof {
+                    jerk[k * dof + j] = (qdd[(k + 1) * dof + j] - qdd[k * dof + j]) / h;
                 }
             }
         }
         Some(Self {
             duration,
-            nv,
+            dof,
             intervals,
             q,
             qd,
@@ -112,7 +113,7 @@ impl Trajectory {
         self.duration * k as f64 / self.intervals as f64
     }
 
-    /// State at time `t` (clamped to `[0, T]`) into caller buffers of length `nv`.
+    /// State at time `t` (clamped to `[0, T]`) into caller buffers of length `dof`.
     pub fn at_time(
         &self,
         t: f64,
@@ -121,7 +122,7 @@ impl Trajectory {
         qdd: &mut [f64],
         jerk: &mut [f64],
     ) {
-        let n = self.nv;
+        let n = self.dof;
         let big_n = self.intervals;
         if self.duration.is_nan() || self.duration <= 0.0 || t >= self.duration {
             let k = if self.duration > 0.0 { big_n } else { 0 };
@@ -148,7 +149,7 @@ impl Trajectory {
     /// Samples at period `dt` (s) from 0 to `T` inclusive (the last sample is at exactly `T`),
     /// with torques from `dynamics`.
     pub fn sample<D: RobotDynamics + ?Sized>(&self, dynamics: &mut D, dt: f64) -> Samples {
-        let n = self.nv;
+        let n = self.dof;
         let mut out = Samples::default();
         let count = if self.duration > 0.0 && dt > 0.0 {
             (self.duration / dt).ceil() as usize
@@ -180,7 +181,7 @@ impl Trajectory {
 /// The knots (at `k T / N`) and the exact cubic between them ([`Trajectory::at_time`]).
 impl SampledTrajectory for Trajectory {
     fn dof(&self) -> usize {
-        self.nv
+        self.dof
     }
 
     fn duration(&self) -> f64 {
@@ -188,7 +189,7 @@ impl SampledTrajectory for Trajectory {
     }
 
     fn len(&self) -> usize {
-        self.q.len().checked_div(self.nv).unwrap_or(0)
+        self.q.len().checked_div(self.dof).unwrap_or(0)
     }
 
     fn times(&self) -> Cow<'_, [f64]> {
@@ -209,7 +210,7 @@ impl SampledTrajectory for Trajectory {
     }
 
     fn state_into(&self, t: f64, q: &mut [f64], qd: &mut [f64], qdd: &mut [f64]) {
-        let mut jerk = vec![0.0; self.nv];
+        let mut jerk = vec![0.0; self.dof];
         self.at_time(t, q, qd, qdd, &mut jerk);
     }
 }
@@ -241,7 +242,7 @@ mod tests {
         }
         let tr = Trajectory {
             duration: dur,
-            nv: n,
+            dof: n,
             intervals: big_n,
             q: kq,
             qd: kqd,

@@ -108,7 +108,7 @@ fn check_at_1khz(traj: &Trajectory, payload: (f64, [f64; 3])) -> (f64, f64, f64)
 /// Whether some joint reverses (its velocity changes sign with at least 0.05 rad/s on either
 /// side) or starts under a gravity load of at least 20 % of its limit.
 fn reverses_or_starts_loaded(traj: &Trajectory, hold: &[f64], limit: &[f64]) -> bool {
-    let n = traj.nv;
+    let n = traj.dof;
     let (mut q, mut qd, mut qdd, mut jk) = (vec![0.0; n], vec![0.0; n], vec![0.0; n], vec![0.0; n]);
     let (mut hi, mut lo) = (vec![0.0f64; n], vec![0.0f64; n]);
     let mut t = 0.0;

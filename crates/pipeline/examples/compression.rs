@@ -52,7 +52,7 @@ fn main() -> Result<(), Box<dyn std::error::Error>> {
             *times.last_mut().unwrap() = r.duration;
         }
         let demo = tomp_dmp3::Demo {
-            n_joints: dof,
+            dof,
             times,
             q: r.q.clone(),
             qd: Some(r.qd.clone()),

@@ -308,7 +308,7 @@ fn encode_record(dmp: &Dmp, r: &Record, d: usize, dt: f64) -> Result<Encoded, to
         }
     }
     let demo = Demo {
-        n_joints: d,
+        dof: d,
         times: times.clone(),
         q: r.q.clone(),
         qd: Some(r.qd.clone()),

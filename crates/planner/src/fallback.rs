@@ -237,7 +237,7 @@ impl Planner {
     ) {
         let smp = traj.sample(dy, self.model.dt / scale);
         s.epoch += 1;
-        s.dec.n_joints = self.model.dof;
+        s.dec.dof = self.model.dof;
         s.dec.times.clear();
         s.dec.times.extend(smp.t.iter().map(|t| t * scale));
         for (dst, src, f) in [

@@ -102,7 +102,7 @@ impl Planner {
             p.y_init.extend_from_slice(&input.q_start);
             p.goal.clear();
             p.goal.extend_from_slice(&input.q_goal);
-            p.weights.n_joints = d;
+            p.weights.dof = d;
             p.weights.n_basis = self.model.dmp.n_basis;
             p.weights.data.clear();
             match &self.model.output_basis {

@@ -130,7 +130,7 @@ impl PlanScratch {
             .expect("Off is a valid friction model");
         let reserve = |n: usize| Vec::with_capacity(n);
         let decoded = || tomp_dmp3::Trajectory {
-            n_joints: d,
+            dof: d,
             times: reserve(cap),
             q: reserve(cap * d),
             qd: reserve(cap * d),

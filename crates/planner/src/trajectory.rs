@@ -113,7 +113,11 @@ mod tests {
         let (dof, dt) = (2, 0.004);
         let times: Vec<f64> = (0..6).map(|k| k as f64 * dt).collect();
         let f = |k: usize, j: usize, d: f64| ((k * 31 + j * 7) % 13) as f64 * d;
-        let arr = |d: f64| (0..6 * dof).map(|i| f(i / dof, i % dof, d)).collect::<Vec<_>>();
+        let arr = |d: f64| {
+            (0..6 * dof)
+                .map(|i| f(i / dof, i % dof, d))
+                .collect::<Vec<_>>()
+        };
         let tr = Trajectory {
             dof,
             dt,

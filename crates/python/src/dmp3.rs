@@ -63,7 +63,7 @@ impl Dmp {
             }
         };
         let demo = Demo {
-            n_joints: j,
+            dof: j,
             times,
             q,
             qd: opt(qd, "qd")?,
@@ -256,8 +256,14 @@ impl Primitive {
 
     /// Number of joints J.
     #[getter]
+    fn dof(&self) -> usize {
+        self.inner.dof()
+    }
+
+    /// Number of joints J: `dof` under its former name.
+    #[getter]
     fn n_joints(&self) -> usize {
-        self.inner.n_joints()
+        self.inner.dof()
     }
 
     /// Basis functions per joint M.
@@ -275,7 +281,7 @@ impl Primitive {
         format!(
             "Primitive(duration={}, n_joints={}, n_basis={})",
             self.inner.duration,
-            self.inner.n_joints(),
+            self.inner.dof(),
             self.inner.weights.n_basis
         )
     }

@@ -183,7 +183,7 @@ impl Trajectory {
     fn jerk<'py>(&self, py: Python<'py>) -> Bound<'py, PyArray2<f64>> {
         let (jerk, dof) = match &self.kind {
             Kind::Planned { inner, .. } => (&inner.jerk, inner.dof),
-            Kind::Decoded { inner, .. } => (&inner.jerk, inner.n_joints),
+            Kind::Decoded { inner, .. } => (&inner.jerk, inner.dof),
         };
         self.cache[3].get(py, jerk, dof)
     }

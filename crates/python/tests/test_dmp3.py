@@ -17,7 +17,7 @@ def test_round_trip():
     a, b = np.array([0.0, 1.0, -0.5]), np.array([0.8, 0.2, 0.4])
     q = quintic(t, a, b)
     prim = tomp.dmp3.encode(t, q)
-    assert prim.n_joints == 3 and prim.n_basis == 30
+    assert prim.n_joints == prim.dof == 3 and prim.n_basis == 30
     assert prim.weights.shape == (3, 30)
     assert prim.duration == t[-1]
     assert np.array_equal(prim.y_init, a) and np.array_equal(prim.goal, q[-1])

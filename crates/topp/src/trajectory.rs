@@ -377,7 +377,10 @@ mod tests {
             (vec![0.0; n], vec![0.0; n], vec![0.0; n], vec![0.0; n]);
         let k = SampledTrajectory::len(&tr);
         assert_eq!((k, SampledTrajectory::dof(&tr)), (3, 2));
-        let (times, pos) = (tr.times.clone(), SampledTrajectory::positions(&tr).into_owned());
+        let (times, pos) = (
+            tr.times.clone(),
+            SampledTrajectory::positions(&tr).into_owned(),
+        );
         for (i, &t) in times.iter().enumerate() {
             tr.at_time(t, &mut q, &mut qd, &mut qdd, &mut jk);
             assert_eq!(&pos[i * n..(i + 1) * n], &q[..]);
@@ -385,7 +388,11 @@ mod tests {
         for t in [0.0, 0.1, 0.3, tr.duration()] {
             tr.at_time(t, &mut q, &mut qd, &mut qdd, &mut jk);
             let s = SampledTrajectory::state(&tr, t);
-            assert_eq!((s.q, s.qd, s.qdd), (q.clone(), qd.clone(), qdd.clone()), "{t}");
+            assert_eq!(
+                (s.q, s.qd, s.qdd),
+                (q.clone(), qd.clone(), qdd.clone()),
+                "{t}"
+            );
         }
     }
 

@@ -13,8 +13,8 @@
 //! Hermite, matching position, velocity and acceleration at every sample).
 //!
 //! Joint counts are `dof` here and in every public API of the workspace; `nv` (the dimension of
-//! the velocity space) is kept only inside the rigid-body algorithms of `tomp-dynamics`, where
-//! it is the standard symbol.
+//! the velocity space) is kept only in the rigid-body algorithms (`tomp_dynamics::Model::nv`,
+//! the optimal solver's `RobotDynamics::nv`), where it is the standard symbol.
 #![deny(missing_docs)]
 
 mod hermite;

@@ -301,7 +301,7 @@ impl Workspace {
         // Initial point.
         let mut have_guess = false;
         if let Some(g) = guess
-            && g.nv == n
+            && g.dof == n
             && g.duration > 0.0
             && g.duration.is_finite()
         {

@@ -16,10 +16,10 @@ impl Workspace {
         let t = g.duration;
         self.z[0] = t;
         let (mut q, mut qd, mut qdd, mut jk) = (
-            vec![0.0; g.nv],
-            vec![0.0; g.nv],
-            vec![0.0; g.nv],
-            vec![0.0; g.nv],
+            vec![0.0; g.dof],
+            vec![0.0; g.dof],
+            vec![0.0; g.dof],
+            vec![0.0; g.dof],
         );
         for k in 0..=big_n {
             g.at_time(
@@ -521,7 +521,7 @@ impl Workspace {
         }
         Trajectory {
             duration: t,
-            nv: n,
+            dof: n,
             intervals: big_n,
             q,
             qd,

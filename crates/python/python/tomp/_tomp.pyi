@@ -690,6 +690,9 @@ class Primitive:
     def weights(self) -> F64:
         """Weights, (J, M)."""
     @property
+    def dof(self) -> int:
+        """Number of joints J."""
+    @property
     def n_joints(self) -> int:
         """Number of joints J."""
     @property
