@@ -694,7 +694,7 @@ class Primitive:
         """Number of joints J."""
     @property
     def n_joints(self) -> int:
-        """Number of joints J."""
+        """Number of joints J: `dof` under its former name."""
     @property
     def n_basis(self) -> int:
         """Basis functions per joint M."""
