@@ -4,7 +4,6 @@
 
 use std::borrow::Cow;
 
-use crate::dispatch::cpu_dispatch;
 use crate::limits::{
     ActiveSet, CorrectionMetric, LimitCorrection, LimitScratch, NodeBound, PathLimits,
 };
@@ -12,6 +11,7 @@ use crate::linalg::{back_subst_t, dot, forward_step, forward_subst, push_row, so
 use crate::response::{GridKernel, Response, grid_values};
 use crate::screen::NodeScreen;
 use crate::{Dmp, Error, Primitive};
+use tomp_simd::cpu_dispatch;
 
 impl Dmp {
     /// Changes the weights of every joint whose decoded path (on the RK4 grid) leaves
@@ -109,7 +109,7 @@ impl Dmp {
         use_kernel: bool,
     ) -> Result<LimitCorrection, Error> {
         self.check_primitive(prim)?;
-        let nj = prim.n_joints();
+        let nj = prim.dof();
         limits.check(nj)?;
         let resp = self.response_for(prim.duration)?;
         // Metric factor G (H = G G^T, lower, row-major m x m): rows r of C become G^-1 r, the

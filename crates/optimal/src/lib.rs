@@ -294,6 +294,7 @@ pub use model::ModelDynamics;
 pub use settings::{DEFAULT_JERK_LIMIT, Preset, QpSolver, Settings};
 pub use solver::{Check, Solution, Status, Workspace};
 pub use start::StartState;
+pub use tomp_traj::SampledTrajectory;
 pub use trajectory::{Samples, Trajectory};
 
 /// Solves one query with a fresh workspace (allocating convenience over [`Workspace::solve`]).

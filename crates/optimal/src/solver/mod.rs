@@ -446,11 +446,11 @@ impl Workspace {
 /// A moving start's warm start must begin in the start state.
 fn guess_starts_in(g: &Trajectory, start: &StartState) -> Result<(), OptimalError> {
     let n = start.q.len();
-    if g.nv != n || g.q.len() < n || g.qd.len() < n || g.qdd.len() < n {
+    if g.dof != n || g.q.len() < n || g.qd.len() < n || g.qdd.len() < n {
         return Err(OptimalError::DimensionMismatch {
             what: "guess",
             expected: n,
-            got: g.nv,
+            got: g.dof,
         });
     }
     for (what, have, want) in [
