@@ -10,7 +10,7 @@ use tomp_planner::{
 };
 
 /// The examples at the end of `--help` (parsed by the CLI's tests).
-const PLAN_EXAMPLES: &str = "Examples:\n  tomp plan --model out/demo/model.tomp --q-start=-1.93,-0.31,0.57,0.0,1.31,-1.93 --q-goal=1.45,0.40,0.18,0.0,0.99,1.45 --payload-mass 2\n  tomp plan --model out/demo/model.tomp --q-start=-1.93,-0.31,0.57,0.0,1.31,-1.93 --q-goal=1.45,0.40,0.18,0.0,0.99,1.45 --payload-mass 2 --rate 250 --out traj.csv\n  tomp plan --model out/demo/model.tomp --q-start=-1.93,-0.31,0.57,0.0,1.31,-1.93 --q-goal=1.45,0.40,0.18,0.0,0.99,1.45 --payload-mass 2 --rate 250 --out traj.yaml\n";
+const PLAN_EXAMPLES: &str = "Examples:\n  tomp plan --model out/demo/model.tomp --q-start=-1.93,-0.31,0.57,0.0,1.31,-1.93 --q-goal=1.45,0.40,0.18,0.0,0.99,1.45 --payload-mass 2\n  tomp plan --model out/demo/model.tomp --q-start=-1.93,-0.31,0.57,0.0,1.31,-1.93 --q-goal=1.45,0.40,0.18,0.0,0.99,1.45 --payload-mass 2 --rate 250 --out traj.csv\n  tomp plan --model out/demo/model.tomp --q-start=-1.93,-0.31,0.57,0.0,1.31,-1.93 --q-goal=1.45,0.40,0.18,0.0,0.99,1.45 --payload-mass 2 --rate 250 --out traj.yaml\n  tomp plan --model out/demo/model.tomp --q-start=-1.93,-0.31,0.57,0.0,1.31,-1.93 --qd-start=0.8,0.2,-0.1,0.0,0.0,0.8 --qdd-start=-2.0,0.0,0.5,0.0,0.0,-2.0 --q-goal=1.45,0.40,0.18,0.0,0.99,1.45 --payload-mass 2 --rate 1000 --out traj.csv\n";
 
 /// `tomp plan`.
 #[derive(clap::Args, Debug)]
@@ -22,6 +22,13 @@ pub struct PlanArgs {
     /// Start configuration, comma-separated (rad).
     #[arg(long, value_parser = parse_list, allow_hyphen_values = true)]
     pub q_start: JointList,
+    /// Start velocities, comma-separated (rad/s; default: at rest). A moving start (Ruckig's
+    /// current state) is planned by the optimal planner: the model plans from rest.
+    #[arg(long, value_parser = parse_list, allow_hyphen_values = true)]
+    pub qd_start: Option<JointList>,
+    /// Start accelerations, comma-separated (rad/s^2; default: zero).
+    #[arg(long, value_parser = parse_list, allow_hyphen_values = true)]
+    pub qdd_start: Option<JointList>,
     /// Goal configuration, comma-separated (rad).
     #[arg(long, value_parser = parse_list, allow_hyphen_values = true)]
     pub q_goal: JointList,
@@ -192,8 +199,15 @@ pub fn run(a: &PlanArgs) -> Result<()> {
     let kind = check_args(a)?;
     let mut planner = crate::cmd_model::load_planner(&a.model)?;
     let dof = planner.model().dof;
-    for (name, q) in [("--q-start", &a.q_start), ("--q-goal", &a.q_goal)] {
-        if q.len() != dof {
+    for (name, q) in [
+        ("--q-start", Some(&a.q_start)),
+        ("--q-goal", Some(&a.q_goal)),
+        ("--qd-start", a.qd_start.as_ref()),
+        ("--qdd-start", a.qdd_start.as_ref()),
+    ] {
+        if let Some(q) = q
+            && q.len() != dof
+        {
             bail!(
                 "{name} has {} values, the model's robot has {dof} joints",
                 q.len()
@@ -218,6 +232,8 @@ pub fn run(a: &PlanArgs) -> Result<()> {
             com: a.payload_com,
             inertia,
         },
+        qd_start: a.qd_start.clone().unwrap_or_default(),
+        qdd_start: a.qdd_start.clone().unwrap_or_default(),
     };
     // With the goal on stdout, the summary goes to stderr.
     let yaml_stdout = a.format == Format::FollowJointTrajectory;

@@ -70,67 +70,86 @@ pub(crate) fn validate_start<D: RobotDynamics + ?Sized>(
     start: &StartState,
     jerk_limit: impl Fn(usize) -> f64,
 ) -> Result<(), OptimalError> {
-    let n = dynamics.nv();
-    for (what, v) in [("qd_start", start.qd), ("qdd_start", start.qdd)] {
-        if v.len() != n {
-            return Err(OptimalError::DimensionMismatch {
-                what,
-                expected: n,
-                got: v.len(),
-            });
-        }
-        if let Some((index, value)) = v.iter().enumerate().find(|(_, x)| !x.is_finite()) {
-            return Err(OptimalError::NonFinite {
-                what,
-                index,
-                value: *value,
-            });
-        }
-    }
-    let (lo, up, vl) = (
+    start.check_against(
         dynamics.lower(),
         dynamics.upper(),
         dynamics.velocity_limit(),
-    );
-    for joint in 0..n {
-        let (q, v, a, jm) = (
-            start.q[joint],
-            start.qd[joint],
-            start.qdd[joint],
-            jerk_limit(joint),
-        );
-        let limit = vl[joint];
-        if v.abs() > limit {
-            return Err(OptimalError::StartVelocityOverLimit {
-                joint,
-                value: v,
-                limit,
-            });
-        }
-        if a != 0.0 && a * v >= 0.0 {
-            // Accelerating outward (or from rest): jerk -J from now peaks at v + a²/(2J).
-            let peak = v + a.signum() * a * a / (2.0 * jm);
-            if peak.abs() > limit {
-                return Err(OptimalError::StartVelocityPeak { joint, peak, limit });
+        jerk_limit,
+    )
+}
+
+impl StartState<'_> {
+    /// The checks [`crate::Workspace::solve_state`] runs on a start before any iteration, against
+    /// explicit limits (length `n` each, `n` = `velocity_limit.len()`; `q` must have that length,
+    /// it is not checked here): `qd` and `qdd` of length `n`
+    /// ([`OptimalError::DimensionMismatch`]) and finite ([`OptimalError::NonFinite`]), then the
+    /// refusals of the module docs ([`OptimalError::StartVelocityOverLimit`],
+    /// [`OptimalError::StartVelocityPeak`], [`OptimalError::StartCannotStop`]), the first joint
+    /// that fails named. `jerk_limit(j)` is joint `j`'s jerk bound (`Settings::jerk_limit_of`).
+    pub fn check_against(
+        &self,
+        lower: &[f64],
+        upper: &[f64],
+        velocity_limit: &[f64],
+        jerk_limit: impl Fn(usize) -> f64,
+    ) -> Result<(), OptimalError> {
+        let n = velocity_limit.len();
+        for (what, v) in [("qd_start", self.qd), ("qdd_start", self.qdd)] {
+            if v.len() != n {
+                return Err(OptimalError::DimensionMismatch {
+                    what,
+                    expected: n,
+                    got: v.len(),
+                });
+            }
+            if let Some((index, value)) = v.iter().enumerate().find(|(_, x)| !x.is_finite()) {
+                return Err(OptimalError::NonFinite {
+                    what,
+                    index,
+                    value: *value,
+                });
             }
         }
-        let (reach_up, reach_lo) = (q + excursion(v, a, jm), q - excursion(-v, -a, jm));
-        if reach_up > up[joint] {
-            return Err(OptimalError::StartCannotStop {
-                joint,
-                reach: reach_up,
-                limit: up[joint],
-            });
+        for joint in 0..n {
+            let (q, v, a, jm) = (
+                self.q[joint],
+                self.qd[joint],
+                self.qdd[joint],
+                jerk_limit(joint),
+            );
+            let limit = velocity_limit[joint];
+            if v.abs() > limit {
+                return Err(OptimalError::StartVelocityOverLimit {
+                    joint,
+                    value: v,
+                    limit,
+                });
+            }
+            if a != 0.0 && a * v >= 0.0 {
+                // Accelerating outward (or from rest): jerk -J from now peaks at v + a²/(2J).
+                let peak = v + a.signum() * a * a / (2.0 * jm);
+                if peak.abs() > limit {
+                    return Err(OptimalError::StartVelocityPeak { joint, peak, limit });
+                }
+            }
+            let (reach_up, reach_lo) = (q + excursion(v, a, jm), q - excursion(-v, -a, jm));
+            if reach_up > upper[joint] {
+                return Err(OptimalError::StartCannotStop {
+                    joint,
+                    reach: reach_up,
+                    limit: upper[joint],
+                });
+            }
+            if reach_lo < lower[joint] {
+                return Err(OptimalError::StartCannotStop {
+                    joint,
+                    reach: reach_lo,
+                    limit: lower[joint],
+                });
+            }
         }
-        if reach_lo < lo[joint] {
-            return Err(OptimalError::StartCannotStop {
-                joint,
-                reach: reach_lo,
-                limit: lo[joint],
-            });
-        }
+        Ok(())
     }
-    Ok(())
 }
 
 #[cfg(test)]

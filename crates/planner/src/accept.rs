@@ -8,11 +8,15 @@ use crate::io::{PlanInput, PlanOutput};
 use crate::planner::Planner;
 use crate::scratch::PlanScratch;
 
+/// How far the first sample of a plan from a moving start may be from the start state
+/// (position, velocity and acceleration; relative for values above 1).
+pub(crate) const START_STATE_TOLERANCE: f64 = 1e-9;
+
 impl Planner {
     /// Accepts the decode in `s.dec` (time scaling `scale`, full check `check`, check between
     /// the samples `between`) as the plan of `input`: a sample or a state between the samples
-    /// outside a joint limit (time scaling does not change the path, but the samples move) or an
-    /// end state off the goal is the error; otherwise the samples go into `out`
+    /// outside a joint limit (time scaling does not change the path, but the samples move), a
+    /// first sample off a moving start's state or an end state off the goal is the error; otherwise the samples go into `out`
     /// ([`Planner::record`]). A learned plan comes here with the states between its samples
     /// already inside the limits ([`Planner::time_scaling`] refuses them first).
     pub(crate) fn accept(
@@ -30,6 +34,11 @@ impl Planner {
         {
             return Err(e);
         }
+        if !input.starts_at_rest()
+            && let Some(e) = self.start_state_error(s, input)
+        {
+            return Err(e);
+        }
         let st = &self.settings;
         let (pe, ve) = self.end_state_error(s, input);
         if pe > st.end_position_tolerance || ve > st.end_velocity_tolerance {
@@ -41,6 +50,42 @@ impl Planner {
         }
         self.record(s, out, scale, check, (pe, ve));
         Ok(())
+    }
+
+    /// The first sample of `s.dec` against the start state of a moving start: position,
+    /// velocity and acceleration each within [`START_STATE_TOLERANCE`] (relative above 1), the
+    /// first one off the error.
+    fn start_state_error(&self, s: &PlanScratch, input: &PlanInput) -> Option<PlanError> {
+        let d = self.model.dof;
+        if s.dec.times.is_empty() {
+            return Some(PlanError::StartMismatch {
+                what: "position",
+                joint: 0,
+                value: f64::NAN,
+                expected: input.q_start[0],
+            });
+        }
+        let (qd, qdd) = input.start_motion(d);
+        let rows = [
+            ("position", &s.dec.q, &input.q_start[..]),
+            ("velocity", &s.dec.qd, &qd[..]),
+            ("acceleration", &s.dec.qdd, &qdd[..]),
+        ];
+        for (what, got, want) in rows {
+            for j in 0..d {
+                let (value, expected) = (got[j], want[j]);
+                let off = (value - expected).abs();
+                if off.is_nan() || off > START_STATE_TOLERANCE * expected.abs().max(1.0) {
+                    return Some(PlanError::StartMismatch {
+                        what,
+                        joint: j,
+                        value,
+                        expected,
+                    });
+                }
+            }
+        }
+        None
     }
 
     /// (max_j |q_j(T) - q_goal_j|, max_j |qd_j(T)|) of the samples in `s.dec`.

@@ -45,7 +45,7 @@ pub enum PlanError {
     /// An input vector has the wrong length.
     #[error("{what} has length {got}, expected {expected}")]
     WrongLength {
-        /// `q_start` or `q_goal`.
+        /// `q_start`, `q_goal`, `qd_start` or `qdd_start`.
         what: &'static str,
         /// Expected length (the robot's joints).
         expected: usize,
@@ -55,7 +55,7 @@ pub enum PlanError {
     /// An input is NaN or infinite.
     #[error("{what}[{index}] is not finite ({value})")]
     NonFinite {
-        /// `q_start`, `q_goal` or `payload`.
+        /// `q_start`, `q_goal`, `qd_start`, `qdd_start` or `payload`.
         what: &'static str,
         /// Joint index (0 for the payload).
         index: usize,
@@ -151,6 +151,70 @@ pub enum PlanError {
     /// The fallback's optimal planner refused its settings or the robot.
     #[error("optimal planner: {0}")]
     Optimal(#[from] tomp_optimal::OptimalError),
+    /// A start velocity is over the joint's velocity limit.
+    #[error(
+        "qd_start: joint {joint} ({name}) moves at {value} rad/s, over its velocity limit {limit}"
+    )]
+    StartVelocity {
+        /// Joint index.
+        joint: usize,
+        /// Joint name from the URDF.
+        name: String,
+        /// The start velocity (rad/s).
+        value: f64,
+        /// The velocity limit (rad/s).
+        limit: f64,
+    },
+    /// A joint near its velocity limit still accelerates outward: even braking at the fallback's
+    /// jerk bound `J` from the first instant its velocity peaks at `|v0| + a0² / (2 J)` over the
+    /// limit.
+    #[error(
+        "qdd_start: joint {joint} ({name}) accelerates outward; braking at the jerk bound its velocity still peaks at {peak} rad/s, over its limit {limit}"
+    )]
+    StartVelocityPeak {
+        /// Joint index.
+        joint: usize,
+        /// Joint name from the URDF.
+        name: String,
+        /// The smallest velocity peak reachable (rad/s, signed).
+        peak: f64,
+        /// The velocity limit (rad/s).
+        limit: f64,
+    },
+    /// A moving joint cannot stop before its position limit, even braking at the jerk bound with
+    /// unbounded acceleration.
+    #[error(
+        "start state: joint {joint} ({name}) cannot stop before its position limit {limit} rad: braking at the jerk bound it reaches {reach} rad at least"
+    )]
+    StartCannotStop {
+        /// Joint index.
+        joint: usize,
+        /// Joint name from the URDF.
+        name: String,
+        /// The farthest position the quickest stop reaches (rad).
+        reach: f64,
+        /// The position limit it crosses (rad).
+        limit: f64,
+    },
+    /// A moving start, which the model (trained on rest-to-rest motions) does not plan: the
+    /// optimal fallback answers it.
+    #[error("moving start: the model plans from rest")]
+    MovingStart,
+    /// The trajectory's first sample is not the start state (position, velocity or
+    /// acceleration off by more than 1e-9).
+    #[error(
+        "trajectory: joint {joint} starts with {what} {value}, not the start state's {expected}"
+    )]
+    StartMismatch {
+        /// `position`, `velocity` or `acceleration`.
+        what: &'static str,
+        /// Joint index.
+        joint: usize,
+        /// The first sample's value.
+        value: f64,
+        /// The start state's value.
+        expected: f64,
+    },
     /// The decoded trajectory does not end at the goal at rest.
     #[error(
         "end state off: position error {position_error:.3e} rad, velocity {velocity:.3e} rad/s (joint {joint})"
@@ -168,15 +232,16 @@ pub enum PlanError {
 impl PlanError {
     /// The learned plan was refused or cannot be trusted (outside the training range, novel, a
     /// bad prediction, a path too far over a joint limit, no admissible time scaling, an end
-    /// state off): the cases the fallback to the optimal planner handles. Bad input and broken
-    /// models are not refusals.
+    /// state off, a moving start): the cases the fallback to the optimal planner handles. Bad
+    /// input (a refused start state among it) and broken models are not refusals.
     pub fn is_refusal(&self) -> bool {
         match self {
             PlanError::OutsideTrainingRange { .. }
             | PlanError::Novel { .. }
             | PlanError::BadPrediction { .. }
             | PlanError::Infeasible { .. }
-            | PlanError::EndState { .. } => true,
+            | PlanError::EndState { .. }
+            | PlanError::MovingStart => true,
             PlanError::JointLimit { what, .. } => *what == "trajectory",
             _ => false,
         }

@@ -15,7 +15,7 @@ use crate::scratch::PlanScratch;
 use crate::settings::Fallback;
 use tomp_dmp3::DecodeOptions;
 use tomp_dynamics::Payload;
-use tomp_optimal::{ModelDynamics, Status, Workspace};
+use tomp_optimal::{ModelDynamics, StartState, Status, Workspace};
 
 impl Planner {
     /// Whether the refusal `e` of the learned plan goes to the optimal planner: with
@@ -94,8 +94,9 @@ impl Planner {
     }
 
     /// Solves the query with the optimal planner (warm-started from the prediction in
-    /// `out.primitive` when it has one, cold otherwise or when the warm start fails), samples it
-    /// at the control rate and checks it like a learned plan.
+    /// `out.primitive` when it has one, cold otherwise or when the warm start fails; a moving
+    /// start from its state, `tomp_optimal::Workspace::solve_state`), samples it at the control
+    /// rate and checks it like a learned plan.
     pub(crate) fn plan_optimal(
         &self,
         input: &PlanInput,
@@ -174,15 +175,25 @@ impl Planner {
                     .filter(|r| r.status == Status::Solved);
             }
         }
+        let at_rest = input.starts_at_rest();
         let sol = match sol {
             Some(r) => r,
             None => {
-                let r = ws
-                    .solve(dy, &input.q_start, &input.q_goal, opt)
-                    .map_err(|e| PlanError::Fallback {
-                        reason: reason.clone(),
-                        status: e.to_string(),
-                    })?;
+                let r = if at_rest {
+                    ws.solve(dy, &input.q_start, &input.q_goal, opt)
+                } else {
+                    let (qd, qdd) = input.start_motion(d);
+                    let start = StartState::new(&input.q_start, &qd, &qdd);
+                    self.keep_speed_within(dy, &start);
+                    let r = ws.solve_state(dy, &start, &input.q_goal, opt);
+                    let nominal = &self.robot.velocity_limit;
+                    dy.model.velocity_limit.copy_from_slice(nominal);
+                    r
+                };
+                let r = r.map_err(|e| PlanError::Fallback {
+                    reason: reason.clone(),
+                    status: e.to_string(),
+                })?;
                 if r.status != Status::Solved {
                     return Err(fail(r.status));
                 }
@@ -190,11 +201,12 @@ impl Planner {
             }
         };
         // Sample at the control rate and check with the exact model; a speed a hair over a limit
-        // (the optimiser's own tolerance) is removed by slowing the motion by that factor.
+        // (the optimiser's own tolerance) is removed by slowing the motion by that factor, unless
+        // the start moves (slowing it would change the start state).
         let mut scale = 1.0;
         let (mut peak, mut joint, mut vpeak) = (f64::NAN, 0, f64::NAN);
         let mut between = Between::default();
-        for _ in 0..5 {
+        for _ in 0..if at_rest { 5 } else { 1 } {
             self.sample_scaled(&sol.trajectory, dy, scale, s);
             (peak, joint, vpeak) = self.full_check(s, &mut out.trajectory.tau);
             let fine = self.between_samples_check(s);
@@ -223,6 +235,28 @@ impl Planner {
         out.source = Source::Optimal;
         out.fallback_reason = Some(reason);
         Ok(())
+    }
+
+    /// The velocity limits the optimiser plans a moving start with: each joint's nominal limit
+    /// divided by the optimiser's check tolerance (its sampled check lets a speed exceed its
+    /// limit by that factor, which a motion from rest sheds by slowing down uniformly, but
+    /// slowing a moving start would change its state), raised to the speed the start itself
+    /// must reach (its velocity, or its peak braking at the jerk bound while it accelerates
+    /// outward) when that is higher, so that the optimiser refuses no start the planner accepted.
+    fn keep_speed_within(&self, dy: &mut ModelDynamics, start: &StartState) {
+        let opt = &self.settings.fallback_settings;
+        for (j, limit) in dy.model.velocity_limit.iter_mut().enumerate() {
+            let nominal = self.robot.velocity_limit[j];
+            if !(nominal.is_finite() && nominal > 0.0) {
+                continue;
+            }
+            let (v, a) = (start.qd[j], start.qdd[j]);
+            let mut reach = v.abs();
+            if a != 0.0 && a * v >= 0.0 {
+                reach += a * a / (2.0 * opt.jerk_limit_of(j));
+            }
+            *limit = (nominal / opt.check_tolerance).max(reach).min(nominal);
+        }
     }
 
     /// `traj` slowed by `scale` (>= 1: `t -> scale t`), sampled at the control rate into

@@ -5,13 +5,16 @@ use crate::settings::{NoveltyMode, PlanSettings, TimeScaling};
 use crate::trajectory::Trajectory;
 use nalgebra::{Matrix3, Vector3};
 use serde::{Deserialize, Serialize};
+use std::borrow::Cow;
 use tomp_dmp3::Primitive;
 use tomp_dynamics::Payload;
 
-/// A planning request: rest-to-rest from `q_start` to `q_goal` carrying `payload`. The GP
+/// A planning request: from `q_start` (at rest, or moving at `qd_start` with acceleration
+/// `qdd_start`: Ruckig's current state) to `q_goal` at rest, carrying `payload`. The GP
 /// conditions on the payload's mass (what it was trained on); the torque check, the corrections,
 /// the time scaling and the fallback use the whole payload (mass, centre of mass, inertia).
-/// [`crate::Planner::validate`] checks a request as every plan does.
+/// [`crate::Planner::validate`] checks a request as every plan does. A model plans from rest:
+/// a moving start is answered by the optimal planner ([`crate::PlanSettings::fallback`]).
 #[derive(Clone, Debug, Default, PartialEq, Serialize, Deserialize)]
 pub struct PlanInput {
     /// Start configuration, length dof (rad).
@@ -20,6 +23,12 @@ pub struct PlanInput {
     pub q_goal: Vec<f64>,
     /// The payload.
     pub payload: PlanPayload,
+    /// Start velocities, length dof (rad/s); empty: at rest.
+    #[serde(default, skip_serializing_if = "Vec::is_empty")]
+    pub qd_start: Vec<f64>,
+    /// Start accelerations, length dof (rad/s²); empty: zero.
+    #[serde(default, skip_serializing_if = "Vec::is_empty")]
+    pub qdd_start: Vec<f64>,
 }
 
 impl PlanInput {
@@ -29,7 +38,37 @@ impl PlanInput {
             q_start,
             q_goal,
             payload: PlanPayload::point_mass(mass),
+            qd_start: Vec::new(),
+            qdd_start: Vec::new(),
         }
+    }
+
+    /// This request from a moving start: velocities `qd_start` and accelerations `qdd_start` at
+    /// `q_start` (length dof each; all zero is the request at rest).
+    pub fn with_start_motion(mut self, qd_start: Vec<f64>, qdd_start: Vec<f64>) -> Self {
+        self.qd_start = qd_start;
+        self.qdd_start = qdd_start;
+        self
+    }
+
+    /// Whether the start is at rest: every start velocity and acceleration zero (or not given).
+    pub fn starts_at_rest(&self) -> bool {
+        self.qd_start
+            .iter()
+            .chain(&self.qdd_start)
+            .all(|v| *v == 0.0)
+    }
+
+    /// The start velocities and accelerations at length `dof` (zeros where not given).
+    pub(crate) fn start_motion(&self, dof: usize) -> (Cow<'_, [f64]>, Cow<'_, [f64]>) {
+        fn full(v: &[f64], dof: usize) -> Cow<'_, [f64]> {
+            if v.is_empty() {
+                Cow::Owned(vec![0.0; dof])
+            } else {
+                Cow::Borrowed(v)
+            }
+        }
+        (full(&self.qd_start, dof), full(&self.qdd_start, dof))
     }
 
     /// The GP's query vector `x = (q_start, q_goal, payload mass)`, length `2 dof + 1`.

@@ -54,7 +54,8 @@ impl Planner {
     /// sample torque peak first; raising the scaling if a peak shows up there; each raised
     /// factor is probed around the last peak first and checked whole once the probe passes) ->
     /// position-limit and end-state checks, acceptance. [`PlanOutput::work`] records what the
-    /// plan took. Before all that, a request whose start is its goal is one sample at rest, and
+    /// plan took. Before all that, a moving start goes to the optimal planner (the model plans
+    /// from rest), a request whose start is its goal is one sample at rest, and
     /// joints whose start is their goal are held still
     /// ([`crate::PlanSettings::hold_still_joints`]); after it, a refused or untrusted learned
     /// plan is replaced by the optimal planner's ([`crate::PlanSettings::fallback`]).
@@ -91,6 +92,9 @@ impl Planner {
         out.time_warp.segments.clear();
         s.full.set_payload(&payload)?;
         s.rigid.set_payload(&payload)?;
+        if !input.starts_at_rest() {
+            return self.plan_moving(input, &payload, s, out);
+        }
         let mut moving = 0;
         for j in 0..d {
             let delta = (input.q_goal[j] - input.q_start[j]).abs();
@@ -106,6 +110,28 @@ impl Planner {
             self.plan_optimal(input, &payload, e.to_string(), s, out)?;
         }
         Ok(())
+    }
+
+    /// A moving start: a model trained on rest-to-rest motions does not plan it, so the optimal
+    /// planner does (with [`crate::Fallback::Optimal`]; otherwise [`PlanError::MovingStart`]),
+    /// its reason [`PlanError::MovingStart`]'s text. Nothing learned is reported.
+    fn plan_moving(
+        &self,
+        input: &PlanInput,
+        payload: &tomp_dynamics::Payload,
+        s: &mut PlanScratch,
+        out: &mut PlanOutput,
+    ) -> Result<(), PlanError> {
+        let e = PlanError::MovingStart;
+        if !self.falls_back(&e) {
+            return Err(e);
+        }
+        out.predicted_duration = f64::NAN;
+        out.novelty = f64::NAN;
+        out.limit_correction = 0.0;
+        out.speed_correction = 0.0;
+        out.torque_correction = 0.0;
+        self.plan_optimal(input, payload, e.to_string(), s, out)
     }
 
     /// The learned stages of [`Planner::plan_into`] (the payload is already set on the scratch

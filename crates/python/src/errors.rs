@@ -2,10 +2,10 @@
 //!
 //! | Rust | Python |
 //! | --- | --- |
-//! | an input of the wrong length, NaN, outside the joint limits or the trained range; a bad setting; a bad URDF | `ValueError` |
+//! | an input of the wrong length, NaN, outside the joint limits or the trained range; a refused start state; a bad setting; a bad URDF | `ValueError` |
 //! | a file that cannot be read ([`tomp_planner::file::FileError::Io`], `DynamicsError::Io`) | `FileNotFoundError` / `PermissionError` / `OSError` |
 //! | a model file that is not one, of another version, truncated or corrupted | `OSError` |
-//! | a valid query without an admissible trajectory (infeasible, end state off, a decoded sample outside the limits, an unusable prediction) | `tomp.PlanningError` (`RuntimeError`) |
+//! | a valid query without an admissible trajectory (infeasible, end or start state off, a decoded sample outside the limits, an unusable prediction) | `tomp.PlanningError` (`RuntimeError`) |
 //! | a panic | `RuntimeError("internal error in tomp (Rust panic): ...")` |
 //!
 //! The message is always the Rust error's `Display` text.
@@ -49,6 +49,7 @@ pub fn plan_err(e: PlanError) -> PyErr {
         PlanError::JointLimit { what, .. } if *what == "trajectory" => PlanningError::new_err(msg),
         PlanError::Infeasible { .. }
         | PlanError::EndState { .. }
+        | PlanError::StartMismatch { .. }
         | PlanError::BadPrediction { .. } => PlanningError::new_err(msg),
         _ => PyValueError::new_err(msg),
     }

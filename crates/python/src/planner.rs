@@ -4,7 +4,7 @@ use crate::arrays::vec1;
 use crate::convert::{from_json, overlay, settings_dict};
 use crate::errors::{catch, panicked, plan_err};
 use crate::plan_output::PlanOutput;
-use crate::queries::{batch_inputs, plan_input};
+use crate::queries::{batch_inputs, plan_input, plan_input_moving};
 use crate::robot::Robot;
 use crate::trajectory::Origin;
 use numpy::PyArray1;
@@ -139,7 +139,7 @@ impl Planner {
         })
     }
 
-    /// plan(q_start, q_goal, payload=0.0) -> PlanOutput: the learned time-optimal motion from
+    /// plan(q_start, q_goal, payload=0.0, qd_start=None, qdd_start=None) -> PlanOutput: the learned time-optimal motion from
     /// `q_start` to `q_goal` (rad, (dof,) each) carrying `payload`: a mass in kg, or a
     /// tomp.Payload whose centre of mass and inertia the torque check uses. Every sample's
     /// torque is checked with the full dynamics and the motion is slowed down if needed; a
@@ -147,16 +147,23 @@ impl Planner {
     /// (joints or payload, beyond their tolerance) or too far from its data is solved by the
     /// optimal planner instead (`source` "optimal", `fallback_reason` says why). Runs without the
     /// GIL. Raises ValueError for bad input (length, NaN, outside the joint limits, a negative
-    /// mass) and tomp.PlanningError when no admissible trajectory exists.
-    #[pyo3(signature = (q_start, q_goal, payload = None))]
+    /// mass, a start state no motion within the limits can follow) and tomp.PlanningError when
+    /// no admissible trajectory exists. `qd_start`, `qdd_start` (rad/s, rad/s², (dof,) each;
+    /// None: zero): a moving start (Ruckig's current state), which the optimal planner answers
+    /// (the model plans from rest; `fallback_reason` "moving start: ..."); the trajectory's first
+    /// sample is that state. Refused with ValueError: a velocity over its limit, a joint near its
+    /// limit still accelerating outward, a joint that cannot stop before its position limit.
+    #[pyo3(signature = (q_start, q_goal, payload = None, qd_start = None, qdd_start = None))]
     fn plan(
         &self,
         py: Python<'_>,
         q_start: &Bound<'_, PyAny>,
         q_goal: &Bound<'_, PyAny>,
         payload: Option<&Bound<'_, PyAny>>,
+        qd_start: Option<&Bound<'_, PyAny>>,
+        qdd_start: Option<&Bound<'_, PyAny>>,
     ) -> PyResult<PlanOutput> {
-        let input = plan_input(q_start, q_goal, payload)?;
+        let input = plan_input_moving(q_start, q_goal, payload, qd_start, qdd_start)?;
         let (p, pool) = (&*self.inner, &*self.pool);
         let out = py
             .detach(|| catch(|| plan_pooled(p, pool, &input)))

@@ -49,11 +49,30 @@ pub(crate) fn plan_input(
     q_goal: &Bound<'_, PyAny>,
     payload: Option<&Bound<'_, PyAny>>,
 ) -> PyResult<PlanInput> {
+    plan_input_moving(q_start, q_goal, payload, None, None)
+}
+
+/// [`plan_input`] from a moving start: `qd_start` and `qdd_start` (`None`: zero).
+pub(crate) fn plan_input_moving(
+    q_start: &Bound<'_, PyAny>,
+    q_goal: &Bound<'_, PyAny>,
+    payload: Option<&Bound<'_, PyAny>>,
+    qd_start: Option<&Bound<'_, PyAny>>,
+    qdd_start: Option<&Bound<'_, PyAny>>,
+) -> PyResult<PlanInput> {
     let payload = plan_payload(payload)?;
+    fn given(v: Option<&Bound<'_, PyAny>>, what: &str) -> PyResult<Vec<f64>> {
+        match v.filter(|v| !v.is_none()) {
+            Some(v) => vector_unchecked(v, what),
+            None => Ok(Vec::new()),
+        }
+    }
     Ok(PlanInput {
         q_start: vector_unchecked(q_start, "q_start")?,
         q_goal: vector_unchecked(q_goal, "q_goal")?,
         payload,
+        qd_start: given(qd_start, "qd_start")?,
+        qdd_start: given(qdd_start, "qdd_start")?,
     })
 }
 

@@ -557,10 +557,18 @@ class Planner:
         """Loads a model file. FileNotFoundError / OSError for a missing, truncated, corrupted
         or foreign file; ValueError for invalid settings."""
     def plan(
-        self, q_start: ArrayLike, q_goal: ArrayLike, payload: float | Payload | None = None
+        self,
+        q_start: ArrayLike,
+        q_goal: ArrayLike,
+        payload: float | Payload | None = None,
+        qd_start: ArrayLike | None = None,
+        qdd_start: ArrayLike | None = None,
     ) -> PlanOutput:
-        """The learned time-optimal motion, torque-checked with the full dynamics. ValueError
-        for bad input; PlanningError when no admissible trajectory exists."""
+        """The learned time-optimal motion, torque-checked with the full dynamics. A moving start
+        (`qd_start`, `qdd_start`; None: zero) is planned by the optimal planner (source
+        "optimal", fallback_reason "moving start: ..."), its first sample that state. ValueError
+        for bad input (a start velocity over its limit, a joint that cannot stop before its
+        position limit among it); PlanningError when no admissible trajectory exists."""
     def plan_batch(
         self,
         queries: ArrayLike | Sequence[Query],
