@@ -285,3 +285,74 @@ fn a_missing_model_file_is_one_message_naming_it_once() {
     assert_eq!(err.matches("os error 2").count(), 1, "{err}");
     assert_eq!(err.lines().count(), 1, "{err}");
 }
+
+/// From a moving start: the optimal planner answers (the model plans from rest) and the CSV
+/// resampled at 1 kHz and the JSON both start at the given state; a start no motion can follow
+/// is refused naming the joint.
+#[test]
+fn a_moving_start_is_planned_from_its_state() {
+    const QD: &str = "2.4,1.9,-1.5,2.9,-2.2,3.9";
+    const QDD: &str = "4,-1.5,1.3,-0.75,0.8,-0.5";
+    let dir = scratch("plan-output", "moving");
+    let (csv_path, json_path) = (dir.join("traj.csv"), dir.join("plan.json"));
+    let (c, j) = (csv_path.to_str().unwrap(), json_path.to_str().unwrap());
+    let moving = ["--qd-start", QD, "--qdd-start", QDD];
+    let (ok, out, err) = plan(&[&moving[..], &["--rate", "1000", "--out", c]].concat());
+    assert!(ok, "{out}\n{err}");
+    assert!(
+        out.contains("source: optimal") && out.contains("moving start: the model plans from rest"),
+        "{out}"
+    );
+    let (q0, qd0, qdd0) = (floats(Q_START), floats(QD), floats(QDD));
+    let text = std::fs::read_to_string(&csv_path).unwrap();
+    let rows: Vec<Vec<f64>> = text
+        .lines()
+        .skip(1)
+        .map(|l| l.split(',').map(|x| x.parse().unwrap()).collect())
+        .collect();
+    let first = &rows[0];
+    assert_eq!(first[0], 0.0);
+    for k in 0..6 {
+        assert!(
+            (first[1 + k] - q0[k]).abs() <= 1e-9,
+            "q{k}: {}",
+            first[1 + k]
+        );
+        assert!(
+            (first[7 + k] - qd0[k]).abs() <= 1e-9,
+            "qd{k}: {}",
+            first[7 + k]
+        );
+        assert!(
+            (first[13 + k] - qdd0[k]).abs() <= 1e-9,
+            "qdd{k}: {}",
+            first[13 + k]
+        );
+    }
+    let (last, goal) = (&rows[rows.len() - 1], floats(Q_GOAL));
+    for k in 0..6 {
+        assert!((last[1 + k] - goal[k]).abs() <= 1e-4 && last[7 + k].abs() <= 1e-3);
+    }
+    assert!((rows[1][0] - 1e-3).abs() < 1e-12, "1 kHz: {}", rows[1][0]);
+    // The whole output as JSON: the plan's own first sample is the start state too.
+    let (ok, out, err) = plan(&[&moving[..], &["--out", j]].concat());
+    assert!(ok, "{out}\n{err}");
+    let v = common::json(&json_path);
+    assert_eq!(v["source"], "optimal");
+    let tr = &v["trajectory"];
+    for k in 0..6 {
+        let at = |key: &str| tr[key][k].as_f64().unwrap();
+        assert!((at("q") - q0[k]).abs() <= 1e-9);
+        assert!((at("qd") - qd0[k]).abs() <= 1e-9);
+        assert!((at("qdd") - qdd0[k]).abs() <= 1e-9);
+    }
+    // Refused: joint 2 over its velocity limit (4.89 rad/s), and a list of the wrong length.
+    let (ok, _, err) = plan(&["--qd-start", "0,0,-5.2,0,0,0"]);
+    assert!(
+        !ok && err.contains("joint 2") && err.contains("velocity limit"),
+        "{err}"
+    );
+    let (ok, _, err) = plan(&["--qdd-start", "1,2"]);
+    assert!(!ok && err.contains("--qdd-start has 2 values"), "{err}");
+    let _ = std::fs::remove_dir_all(&dir);
+}

@@ -86,6 +86,17 @@
 //! (`tomp_sgpr::PredictScratch::max_kernel_value`, no second pass); above [`PlanSettings::novelty_threshold`] it is a warning (or an error). The
 //! full predictive variance is available with [`NoveltyMode::Variance`] when the model kept it.
 //!
+//! **Moving start** (Ruckig's current state: [`PlanInput::with_start_motion`], `qd_start`,
+//! `qdd_start`). [`Planner::validate`] refuses, naming the joint and value, a start velocity over
+//! its limit, a joint near its speed limit still accelerating outward (\(|v_0| + a_0^2/(2J)\) over
+//! it, \(J\) the fallback's jerk bound) and a joint that cannot stop before its position limit
+//! (tomp-optimal's rules, `tomp_optimal::StartState::check_against`). A model plans from rest, so
+//! every other moving start goes to the optimal planner from that state
+//! (`tomp_optimal::Workspace::solve_state`, [`Source::Optimal`], reason "moving start: the model
+//! plans from rest"; [`PlanError::MovingStart`] without the fallback), checked as any plan, and
+//! its first sample must be the start state to 1e-9. A start at rest is planned as before, bit
+//! for bit.
+//!
 //! **Threads and allocation.** A [`Planner`] is immutable and `Sync`; each thread owns a
 //! [`PlanScratch`] ([`Planner::scratch`]) and a [`PlanOutput`] ([`Planner::output`]), both sized
 //! for the longest expected trajectory, after which `plan_into` reuses their buffers.
