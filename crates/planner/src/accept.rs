@@ -9,15 +9,15 @@ use crate::planner::Planner;
 use crate::scratch::PlanScratch;
 
 /// How far the first sample of a plan from a moving start may be from the start state
-/// (position, velocity and acceleration; relative for values above 1).
+/// (position, velocity and acceleration, each in its own unit).
 pub(crate) const START_STATE_TOLERANCE: f64 = 1e-9;
 
 impl Planner {
     /// Accepts the decode in `s.dec` (time scaling `scale`, full check `check`, check between
     /// the samples `between`) as the plan of `input`: a sample or a state between the samples
     /// outside a joint limit (time scaling does not change the path, but the samples move), a
-    /// first sample off a moving start's state or an end state off the goal is the error; otherwise the samples go into `out`
-    /// ([`Planner::record`]). A learned plan comes here with the states between its samples
+    /// first sample off a moving start's state or an end state off the goal is the error;
+    /// otherwise the samples go into `out` ([`Planner::record`]). A learned plan comes here with the states between its samples
     /// already inside the limits ([`Planner::time_scaling`] refuses them first).
     pub(crate) fn accept(
         &self,
@@ -53,8 +53,8 @@ impl Planner {
     }
 
     /// The first sample of `s.dec` against the start state of a moving start: position,
-    /// velocity and acceleration each within [`START_STATE_TOLERANCE`] (relative above 1), the
-    /// first one off the error.
+    /// velocity and acceleration each within [`START_STATE_TOLERANCE`], the first one off the
+    /// error.
     fn start_state_error(&self, s: &PlanScratch, input: &PlanInput) -> Option<PlanError> {
         let d = self.model.dof;
         if s.dec.times.is_empty() {
@@ -75,7 +75,7 @@ impl Planner {
             for j in 0..d {
                 let (value, expected) = (got[j], want[j]);
                 let off = (value - expected).abs();
-                if off.is_nan() || off > START_STATE_TOLERANCE * expected.abs().max(1.0) {
+                if off.is_nan() || off > START_STATE_TOLERANCE {
                     return Some(PlanError::StartMismatch {
                         what,
                         joint: j,
