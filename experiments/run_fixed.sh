@@ -22,7 +22,8 @@ $T generate --scenario $S --torque-scale 1.0 --out "$OUT/nominal-ds"
 # with the 175 components the PCA tolerance keeps, at half the latency (BENCHMARKS.md, "Latency by model").
 # --correct-targets 1.0: every encoded training motion is first brought within the limits at its own
 # duration by the planner's corrections (0.705 -> 0.685 % from the IPOPT optimum). The committed
-# fixed.json (version 0.1.2) has Fig. 2 from an earlier sweep (models without it).
+# fixed.json (version 0.2.0) ran every step below except the nominal-limit dataset and model and the
+# sweep: its `active_learning` is 0.1.1's sweep, carried over (merge_eval.py --carry).
 M="--basis 40 --inducing 4250 --components 100 --correct-targets 1.0"
 [ -f "$OUT/fixed.tomp" ] || $T train --dataset "$OUT/ds" $M --out "$OUT/fixed.tomp"
 [ -f "$OUT/nominal.tomp" ] || $T train --dataset "$OUT/nominal-ds" $M --out "$OUT/nominal.tomp"
