@@ -40,11 +40,13 @@ enum Cmd {
     /// A demo scenario for your own robot from its URDF: IK kind, seed, two checked boxes, payloads.
     Init(cmd_init::InitArgs),
     /// Robot model commands.
+    #[command(after_help = "Examples:\n  tomp robot info --urdf fixtures/robots/ur5e.urdf\n")]
     Robot {
         #[command(subcommand)]
         cmd: RobotCmd,
     },
     /// Model file commands.
+    #[command(after_help = "Examples:\n  tomp model info out/demo/model.tomp\n")]
     Model {
         #[command(subcommand)]
         cmd: ModelCmd,
