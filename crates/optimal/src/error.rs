@@ -119,3 +119,28 @@ pub enum OptimalError {
     #[error("QP setup failed: {0}")]
     QpSetup(String),
 }
+
+impl OptimalError {
+    /// `v` has `n` entries, all finite; the error names the vector (`what`), the entry and its value.
+    pub(crate) fn check_vector(
+        what: &'static str,
+        v: &[f64],
+        n: usize,
+    ) -> Result<(), OptimalError> {
+        if v.len() != n {
+            return Err(OptimalError::DimensionMismatch {
+                what,
+                expected: n,
+                got: v.len(),
+            });
+        }
+        match v.iter().enumerate().find(|(_, x)| !x.is_finite()) {
+            Some((index, value)) => Err(OptimalError::NonFinite {
+                what,
+                index,
+                value: *value,
+            }),
+            None => Ok(()),
+        }
+    }
+}

@@ -95,20 +95,7 @@ impl StartState<'_> {
     ) -> Result<(), OptimalError> {
         let n = velocity_limit.len();
         for (what, v) in [("qd_start", self.qd), ("qdd_start", self.qdd)] {
-            if v.len() != n {
-                return Err(OptimalError::DimensionMismatch {
-                    what,
-                    expected: n,
-                    got: v.len(),
-                });
-            }
-            if let Some((index, value)) = v.iter().enumerate().find(|(_, x)| !x.is_finite()) {
-                return Err(OptimalError::NonFinite {
-                    what,
-                    index,
-                    value: *value,
-                });
-            }
+            OptimalError::check_vector(what, v, n)?;
         }
         for joint in 0..n {
             let (q, v, a, jm) = (

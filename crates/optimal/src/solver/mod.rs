@@ -481,20 +481,7 @@ pub(crate) fn validate_problem<D: RobotDynamics + ?Sized>(
 ) -> Result<(), OptimalError> {
     let n = dynamics.nv();
     for (what, v) in [("q_start", q_start), ("q_goal", q_goal)] {
-        if v.len() != n {
-            return Err(OptimalError::DimensionMismatch {
-                what,
-                expected: n,
-                got: v.len(),
-            });
-        }
-        if let Some((index, value)) = v.iter().enumerate().find(|(_, x)| !x.is_finite()) {
-            return Err(OptimalError::NonFinite {
-                what,
-                index,
-                value: *value,
-            });
-        }
+        OptimalError::check_vector(what, v, n)?;
     }
     let (lo, up, vl, el) = (
         dynamics.lower(),
